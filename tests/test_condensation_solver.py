@@ -1,0 +1,145 @@
+"""The condensation solver against its literal dense reference, closed forms and its own order.
+
+Validation against closed forms (Fryba's moving force, an independent modal sprung-mass
+solution) uses physics tolerances; condensation vs dense Eq. (23) is a formulation identity.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import SPAN, beam_constants, straight_bridge
+
+from vbi_exudyn import (
+    Bridge,
+    MovingForce,
+    OutputRequest,
+    Scenario,
+    SolverOptions,
+    SprungMass,
+    TrackPosition,
+    default_car3d,
+    kmh,
+    solve,
+)
+from validation.references import fryba_moving_force, natural_frequencies, sprung_mass_modal
+
+#: [-] the issue's bound: Newmark on Eq. (23) solved in the contact space is algebraically the
+#: same step as the dense literal form, so only round-off may separate them
+IDENTITY_TOLERANCE = 1e-8
+#: [-] moving force vs Fryba's series, relative to the peak (issue: 0.5 %)
+FRYBA_TOLERANCE = 5e-3
+#: [-] sprung mass vs the independent modal solution, relative to the peak (issue: 1 %)
+SPRUNG_MASS_TOLERANCE = 1e-2
+#: [-] modes of the continuous reference: its truncation error at midspan is ~1/n^4 of w0
+REFERENCE_MODES = 30
+
+
+#: rails symmetric about the shear centre (e1 = -e2): no torsion from vertical wheel loads
+CENTRED_TRACK = TrackPosition(e1=-0.75, e2=0.75, h=0.0)
+
+
+def _rel(a, b):
+    return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
+
+
+@pytest.mark.parametrize("case", ["sprung_mass_straight", "car3d_curved"])
+def test_condensed_equals_literal_dense_eq23(section, case):
+    if case == "sprung_mass_straight":
+        bridge = straight_bridge(section, elements=6)
+        train = SprungMass(body_mass=20e3, stiffness=2e6, damping=2e4, wheel_mass=1.5e3)
+        sc = Scenario(bridge=bridge, train=train, speed=30.0)
+    else:
+        bridge = Bridge(spans=(SPAN,), section=section, elements_per_span=4, radius=2500.0)
+        sc = Scenario(bridge=bridge, train=default_car3d(), speed=kmh(300), duration=0.25)
+    opt = SolverOptions(dt=5e-4, stabilization="none")
+    fast = solve(sc, "condensation", options=opt)
+    ref = solve(sc, "dense", options=opt)
+    for q in ("vertical", "radial", "torsion"):
+        if np.max(np.abs(ref.bridge[q])) > 0:
+            assert _rel(fast.bridge[q], ref.bridge[q]) < IDENTITY_TOLERANCE, q
+    assert _rel(fast.contact_forces, ref.contact_forces) < IDENTITY_TOLERANCE
+    assert _rel(fast.vehicle_acceleration, ref.vehicle_acceleration) < IDENTITY_TOLERANCE
+    assert fast.contact_forces.shape == ref.contact_forces.shape
+
+
+@pytest.mark.parametrize("alpha", [0.1, 0.3, 0.6, 1.0])
+@pytest.mark.parametrize("damped", [False, True])
+def test_moving_force_matches_fryba(section, alpha, damped):
+    EI, mu, f1 = beam_constants(section)
+    bridge = straight_bridge(section, ratio=0.02 if damped else 0.0)
+    v = alpha * 2 * f1 * SPAN  # Fryba's speed parameter alpha = v / (2 f1 L)
+    P = 150e3
+    sc = Scenario(bridge=bridge, train=MovingForce(axle_loads=(P,)), speed=v, tail=0.4)
+    res = solve(sc, dt=2e-4)
+    zeta, n_modes = 0.0, REFERENCE_MODES
+    if damped:  # the FE bridge's Rayleigh damping evaluated at the continuum's vertical modes
+        a, b = res_rayleigh(bridge)
+        w = natural_frequencies(REFERENCE_MODES, L=SPAN, EI=EI, mu=mu)
+        zeta = a / (2 * w) + b * w / 2
+        # Rayleigh damping overdamps the high modes (zeta > 1); the closed form needs zeta < 1,
+        # and those modes carry < 1e-4 of the midspan deflection (1/n^4 series), so drop them
+        n_modes = int(np.argmax(zeta >= 1.0))
+        zeta = zeta[:n_modes]
+    ref = fryba_moving_force(res.t, P=P, v=v, L=SPAN, EI=EI, mu=mu, zeta=zeta, n_modes=n_modes)
+    err = _rel(res.bridge_displacement(SPAN / 2, "vertical"), ref)
+    assert err < FRYBA_TOLERANCE, f"alpha={alpha} damped={damped}: error {err:.2e} of the peak"
+
+
+def res_rayleigh(bridge):
+    from vbi_exudyn import build_bridge
+
+    return build_bridge(bridge).rayleigh
+
+
+def test_sprung_mass_matches_independent_modal_solution(section):
+    EI, mu, f1 = beam_constants(section)
+    # the 2D reference has no torsion: put the track on the shear centre so that the rail's
+    # vertical motion is the beam's deflection alone (an eccentric rail also twists down)
+    bridge = straight_bridge(section, ratio=0.0, track=CENTRED_TRACK)
+    body, k, c, mw = 30e3, 1.5e6, 3e4, 3e3
+    v = 40.0
+    sc = Scenario(bridge=bridge, train=SprungMass(body_mass=body, stiffness=k, damping=c,
+                                                   wheel_mass=mw), speed=v)
+    res = solve(sc, dt=1e-4, output=OutputRequest(every=10))
+    ref = sprung_mass_modal(res.t, body_mass=body, stiffness=k, damping=c, wheel_mass=mw, v=v,
+                            L=SPAN, EI=EI, mu=mu, zeta=0.0, n_modes=REFERENCE_MODES)
+    err_w = _rel(res.bridge_displacement(SPAN / 2), ref["bridge_deflection"])
+    err_a = _rel(res.vehicle_acceleration[:, 0], ref["body_acceleration"])
+    err_f = _rel(res.contact_forces[:, 0, 0] * 2, ref["contact_force"])
+    assert err_w < SPRUNG_MASS_TOLERANCE, f"midspan deflection error {err_w:.2e}"
+    assert err_a < SPRUNG_MASS_TOLERANCE, f"body acceleration error {err_a:.2e}"
+    assert err_f < SPRUNG_MASS_TOLERANCE, f"contact force error {err_f:.2e}"
+
+
+def test_newmark_is_second_order(section):
+    """Observed order of the time integration on a smooth case (fit of log error vs log dt)."""
+    bridge = straight_bridge(section, elements=8)
+    train = SprungMass(body_mass=20e3, stiffness=1e6, damping=1e4, wheel_mass=1e3)
+    sc = Scenario(bridge=bridge, train=train, speed=20.0, duration=0.6)
+    ref = solve(sc, dt=2.5e-5)
+    dts = np.array([8e-4, 4e-4, 2e-4])
+    errs = []
+    for dt in dts:
+        r = solve(sc, dt=dt)
+        # compare at common instants: the reference samples every dt/2.5e-5 steps
+        stride = int(round(dt / 2.5e-5))
+        errs.append(np.max(np.abs(r.bridge["vertical"][:, 0] - ref.bridge["vertical"][::stride, 0])))
+    slope = np.polyfit(np.log(dts), np.log(errs), 1)[0]
+    assert 1.8 < slope < 2.3, f"observed order {slope:.2f} (errors {errs})"
+
+
+def test_drift_is_reported_and_projection_removes_it(section):
+    bridge = straight_bridge(section, elements=10)
+    train = SprungMass(body_mass=20e3, stiffness=1e6, damping=1e4, wheel_mass=1e3)
+    sc = Scenario(bridge=bridge, train=train, speed=25.0)
+    plain = solve(sc, options=SolverOptions(dt=1e-3, stabilization="none"))
+    proj = solve(sc, options=SolverOptions(dt=1e-3, stabilization="projection"))
+    # the eccentric track makes the rail profile C0 at nodes (linear torsion): the
+    # acceleration-level condition lets the position-level one drift by a fraction of the
+    # deflection; the projection holds it to round-off
+    peak = np.max(np.abs(plain.bridge["vertical"]))
+    assert plain.stats.max_constraint_residual > 0.01 * peak
+    assert proj.stats.max_constraint_residual == 0.0
+    assert proj.stats.options["max_projection_correction"] < 1e-6 * peak * 1e3
+    assert _rel(proj.bridge["vertical"], plain.bridge["vertical"]) < 5e-2

@@ -1,0 +1,37 @@
+"""vbi-exudyn: 3D dynamic interaction between high-speed trains and straight or curved bridges.
+
+A scenario script builds specs, runs a formulation and reads the result::
+
+    from vbi_exudyn import Scenario, Train, solve, kmh, table1_bridge, default_car3d
+
+    scenario = Scenario(bridge=table1_bridge(radius=5000.0),
+                        train=Train.uniform(default_car3d(), 1), speed=kmh(300))
+    result = solve(scenario, solver="condensation", dt=1e-4)
+    result.bridge_displacement(15.0, "vertical"), result.contact_forces, result.derail_factor()
+
+The formulations: "condensation" (Dimitrakopoulos & Zeng 2015, Eqs. 19-24) and its literal dense
+reference "dense".  Axes, signs and units: see the package README and CONVENTIONS.
+"""
+
+from vbi_exudyn.api import solve
+from vbi_exudyn.assembly.bridge_fe import BridgeFE, build_bridge, natural_frequencies
+from vbi_exudyn.library.vehicles import VEHICLES, default_car3d, get_vehicle
+from vbi_exudyn.results import Result, RunStats
+from vbi_exudyn.solvers.base import SOLVERS, OutputRequest, Solver, SolverOptions, register_solver
+from vbi_exudyn.specs.bridge import Bridge, RayleighDamping, Supports, TrackPosition, table1_bridge
+from vbi_exudyn.specs.scenario import Scenario
+from vbi_exudyn.specs.section import Section, table1_section
+from vbi_exudyn.specs.train import Train
+from vbi_exudyn.specs.vehicle import Car3D, HalfCar, MovingForce, SpringDamper, SprungMass
+from vbi_exudyn.units import STANDARD_GRAVITY, kmh, to_kmh
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "SOLVERS", "STANDARD_GRAVITY", "VEHICLES", "Bridge", "BridgeFE", "Car3D", "HalfCar",
+    "MovingForce", "OutputRequest", "RayleighDamping", "Result", "RunStats", "Scenario",
+    "Section", "Solver", "SolverOptions", "SpringDamper", "SprungMass", "Supports",
+    "TrackPosition", "Train", "build_bridge", "default_car3d", "get_vehicle", "kmh",
+    "natural_frequencies", "register_solver", "solve", "table1_bridge", "table1_section",
+    "to_kmh",
+]

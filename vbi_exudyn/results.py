@@ -1,0 +1,221 @@
+"""The one result type that every formulation fills (same fields, shapes, units and signs).
+
+Shapes use ``n_t`` time samples, ``n_p`` recorded bridge points, ``n_e`` envelope points,
+``n_v`` vehicles, ``n_q`` vehicle DOFs of the whole train, ``n_w`` wheelsets (axles).
+Signs follow ../shared/CONVENTIONS.md: bridge vertical +Y (deflection negative), radial toward
+the centre of curvature, contact normal forces positive in compression, tangential forces
+positive when the rail pushes the wheel toward +Z^t.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from vbi_exudyn.post import indices
+
+#: Bridge response quantities recorded at every requested point.
+BRIDGE_QUANTITIES = ("vertical", "radial", "torsion")
+#: Car-body acceleration components, in the body's trajectory frame.
+CARBODY_COMPONENTS = ("vertical", "lateral")
+
+
+@dataclass
+class RunStats:
+    """How the run went: counts [-], wall time [s], constraint residuals [m]."""
+
+    solver: str
+    steps: int
+    dt: float  #: [s]
+    wall_time: float  #: [s]
+    max_constraint_residual: float  #: [m] max |g| of the position-level contact condition
+    max_velocity_residual: float  #: [m/s] max |g'| of the velocity-level condition
+    options: dict = field(default_factory=dict)
+
+    @property
+    def steps_per_second(self) -> float:
+        """[1/s] integration steps per wall-clock second."""
+        return self.steps / self.wall_time if self.wall_time > 0 else float("inf")
+
+
+@dataclass
+class Result:
+    """Time histories and derived indices of one run.
+
+    Attributes
+    ----------
+    t : (n_t,) [s]
+    bridge_points : (n_p,) [m] arc positions of the recorded bridge points (midspans by default)
+    bridge : dict quantity -> (n_t, n_p); "vertical" [m], "radial" [m], "torsion" [rad]
+    envelope_s : (n_e,) [m] arc positions of the envelope points along the deck
+    envelope_min, envelope_max : dict quantity -> (n_e,) extreme values over the run
+    pseudo_static : dict quantity -> (n_t, n_p): static bridge response to the vehicles' static
+        wheel forces at the same positions (vertical: normal forces; radial: tangential forces)
+    vehicle_dofs : (n_q,) names "vehicle<i>.<body>.<dof>"
+    vehicle_equilibrium : (n_q,) [m, rad] static equilibrium on the rigid track of the curve
+    vehicle_displacement, vehicle_acceleration : (n_t, n_q) relative to ``vehicle_equilibrium``
+    carbody_acceleration : (n_t, n_v, 2) [m/s^2] [vertical, lateral] in the trajectory frame
+        (nan for vehicles without a body)
+    axle_vehicle : (n_w,) vehicle index of each axle; axle_offset : (n_w,) [m] behind the front
+    contact_forces : (n_t, n_w, 3) [N] [normal right (+Z^t), normal left, tangential resultant];
+        a single-contact (2D) wheel reports half its normal force on each side
+    static_contact_forces : (n_w, 3) [N] the same in the initial static equilibrium
+    """
+
+    scenario: object
+    t: np.ndarray
+    bridge_points: np.ndarray
+    bridge: dict[str, np.ndarray]
+    envelope_s: np.ndarray
+    envelope_min: dict[str, np.ndarray]
+    envelope_max: dict[str, np.ndarray]
+    pseudo_static: dict[str, np.ndarray]
+    vehicle_dofs: tuple[str, ...]
+    vehicle_equilibrium: np.ndarray
+    vehicle_displacement: np.ndarray
+    vehicle_acceleration: np.ndarray
+    carbody_acceleration: np.ndarray
+    axle_vehicle: np.ndarray
+    axle_offset: np.ndarray
+    contact_forces: np.ndarray
+    static_contact_forces: np.ndarray
+    stats: RunStats
+    constraint_residual: np.ndarray = field(default_factory=lambda: np.zeros(0))  #: (n_t,) [m]
+
+    # ------------------------------------------------------------------ bridge
+    def bridge_displacement(self, s: float | None = None, quantity: str = "vertical") -> np.ndarray:
+        """History (n_t,) of ``quantity`` at the recorded point nearest to arc ``s`` [m].
+
+        ``s=None`` takes the first recorded point (the first midspan).
+        """
+        _check_quantity(quantity)
+        j = 0 if s is None else int(np.argmin(np.abs(self.bridge_points - s)))
+        if s is not None and abs(self.bridge_points[j] - s) > _POINT_MATCH_TOLERANCE:
+            raise ValueError(f"`s` = {s!r}: no recorded bridge point there; recorded points are "
+                             f"{np.round(self.bridge_points, 3).tolist()} m (pass `points=` to solve)")
+        return self.bridge[quantity][:, j]
+
+    def dimensionless_bridge(self, quantity: str = "vertical", s: float | None = None) -> np.ndarray:
+        """Dynamic / pseudo-static response at a point (Sec. 4), using the peak pseudo-static.
+
+        The paper normalises by *the* pseudo-static response; we use its extreme over the run
+        (the static response with the vehicles at the worst position), which makes the
+        dimensionless histories of different radii directly comparable.
+        """
+        j = 0 if s is None else int(np.argmin(np.abs(self.bridge_points - s)))
+        ps = self.pseudo_static[quantity][:, j]
+        return indices.dimensionless(self.bridge[quantity][:, j], _extreme(ps))
+
+    def impact_factor(self, quantity: str = "vertical", s: float | None = None) -> float:
+        """Eq. (31) at a recorded point: (R_d - R_s)/R_s with R_s the peak pseudo-static."""
+        j = 0 if s is None else int(np.argmin(np.abs(self.bridge_points - s)))
+        return float(indices.impact_factor(self.bridge[quantity][:, j],
+                                           self.pseudo_static[quantity][:, j]))
+
+    # ---------------------------------------------------------------- contacts
+    @property
+    def normal_forces(self) -> np.ndarray:
+        """(n_t, n_w, 2) [N] normal contact forces [right, left]."""
+        return self.contact_forces[..., :2]
+
+    @property
+    def tangential_forces(self) -> np.ndarray:
+        """(n_t, n_w) [N] tangential contact resultant per wheelset."""
+        return self.contact_forces[..., 2]
+
+    def derail_factor(self) -> np.ndarray:
+        """(n_t, n_w, 2) Eq. (33) per wheel: half the tangential resultant over the normal force."""
+        return indices.derail_factor(self.normal_forces, self.tangential_forces)
+
+    def offload_factor(self) -> np.ndarray:
+        """(n_t, n_w) Eq. (34) per wheelset."""
+        return indices.offload_factor(self.normal_forces)
+
+    def dimensionless_contact_forces(self) -> np.ndarray:
+        """(n_t, n_w, 3): normal forces over the static wheel load, tangential over the static
+        tangential share (Sec. 4, Fig. 17); a zero static share gives nan."""
+        ref = np.where(self.static_contact_forces == 0.0, np.nan, self.static_contact_forces)
+        return self.contact_forces / ref[None]
+
+    # ------------------------------------------------------------------ export
+    def to_npz(self, path: str | Path) -> Path:
+        """Write every array to a compressed NPZ (dict keys flattened as ``bridge.vertical``)."""
+        path = Path(path)
+        arrays = {"t": self.t, "bridge_points": self.bridge_points, "envelope_s": self.envelope_s,
+                  "vehicle_equilibrium": self.vehicle_equilibrium,
+                  "vehicle_displacement": self.vehicle_displacement,
+                  "vehicle_acceleration": self.vehicle_acceleration,
+                  "carbody_acceleration": self.carbody_acceleration,
+                  "axle_vehicle": self.axle_vehicle, "axle_offset": self.axle_offset,
+                  "contact_forces": self.contact_forces,
+                  "static_contact_forces": self.static_contact_forces,
+                  "constraint_residual": self.constraint_residual,
+                  "vehicle_dofs": np.array(self.vehicle_dofs)}
+        for name, d in (("bridge", self.bridge), ("envelope_min", self.envelope_min),
+                        ("envelope_max", self.envelope_max), ("pseudo_static", self.pseudo_static)):
+            for k, v in d.items():
+                arrays[f"{name}.{k}"] = v
+        arrays["stats"] = np.array(json.dumps(self.stats.__dict__ | {"solver": self.stats.solver},
+                                              default=str))
+        np.savez_compressed(path, **arrays)
+        return path
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write the main histories (bridge points, car-body accelerations, contact forces)."""
+        path = Path(path)
+        cols = {"t [s]": self.t}
+        for q in BRIDGE_QUANTITIES:
+            unit = "rad" if q == "torsion" else "m"
+            for j, s in enumerate(self.bridge_points):
+                cols[f"bridge {q} at s={s:.3f} m [{unit}]"] = self.bridge[q][:, j]
+        for i in range(self.carbody_acceleration.shape[1]):
+            for c, comp in enumerate(CARBODY_COMPONENTS):
+                cols[f"vehicle{i} carbody {comp} acc [m/s^2]"] = self.carbody_acceleration[:, i, c]
+        for w in range(self.contact_forces.shape[1]):
+            for c, comp in enumerate(("normal right", "normal left", "tangential")):
+                cols[f"axle{w} {comp} [N]"] = self.contact_forces[:, w, c]
+        with path.open("w", newline="") as f:
+            writer = csv.writer(f)
+            writer.writerow(cols)
+            writer.writerows(np.column_stack(list(cols.values())).tolist())
+        return path
+
+    def summary(self) -> dict[str, float]:
+        """Peak values of the main responses, for printing and reports."""
+        out = {}
+        for q in BRIDGE_QUANTITIES:
+            for j, s in enumerate(self.bridge_points):
+                out[f"peak |{q}| at s={s:.2f} m"] = float(np.max(np.abs(self.bridge[q][:, j])))
+        acc = self.carbody_acceleration
+        if acc.size and np.isfinite(acc).any():
+            out["peak |car-body vertical acc| [m/s^2]"] = float(np.nanmax(np.abs(acc[..., 0])))
+            out["peak |car-body lateral acc| [m/s^2]"] = float(np.nanmax(np.abs(acc[..., 1])))
+        out["peak normal force [N]"] = float(np.max(self.normal_forces))
+        out["min normal force [N]"] = float(np.min(self.normal_forces))
+        out["peak |tangential force| [N]"] = float(np.max(np.abs(self.tangential_forces)))
+        if np.all(self.normal_forces > 0):
+            out["peak derail factor"] = float(np.max(self.derail_factor()))
+            out["peak offload factor"] = float(np.max(self.offload_factor()))
+        out["max constraint residual [m]"] = self.stats.max_constraint_residual
+        return out
+
+
+#: [m] a requested arc position must be this close to a recorded point (rounding of user input).
+_POINT_MATCH_TOLERANCE = 1e-6
+
+
+def _check_quantity(q: str) -> None:
+    if q not in BRIDGE_QUANTITIES:
+        raise ValueError(f"`quantity` = {q!r}: must be one of {BRIDGE_QUANTITIES}")
+
+
+def _extreme(x: np.ndarray) -> float:
+    """The value of largest magnitude (keeps its sign)."""
+    return float(x[np.argmax(np.abs(x))])
+
+
+__all__ = ["BRIDGE_QUANTITIES", "CARBODY_COMPONENTS", "Result", "RunStats"]

@@ -1,0 +1,255 @@
+r"""The coupled vehicle-bridge system of the condensation scheme (Eqs. 10-14), assembled once.
+
+Shared by the condensation solver and its literal dense reference (both are the paper's
+formulation; the Exudyn formulation builds its own).  It holds
+
+* the bridge FE model (reduced DOFs ``q_B``, sparse M^B, C^B, K^B, Eq. 9);
+* the vehicles' trajectory-frame matrices stacked block-diagonally (Eq. 11) and their static
+  equilibrium on the rigid track of the curve (the initial state);
+* the wheelset contacts (Eq. 14): vehicle-side columns W^V (constant) and, for any time, the
+  bridge-side rows W^B, dW^B/ds and d2W^B/ds2 at the moving contact points (Eqs. 15-18);
+* prescribed axle loads (moving forces; the lateral force that keeps a 2D vehicle on a curve).
+
+Multipliers are ordered wheelset by wheelset in running order, each wheelset's contacts as in
+``contact.gamma_matrix``.  The constraint of one contact is (Eq. A.1)
+
+    g = w_V . q_V - w_B(s(t)) . q_B + r(s) = 0 ,
+
+and its second time derivative (Eq. A.9, s' = v)
+
+    g'' = w_V . q_V'' - w_B . q_B'' - 2 v w_B' . q_B' - v^2 w_B'' . q_B + v^2 r'' = 0 .
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from vbi_exudyn.assembly import beam
+from vbi_exudyn.assembly.bridge_fe import build_bridge
+from vbi_exudyn.assembly.contact import (
+    KIND_3D,
+    KIND_LOAD,
+    KIND_VERTICAL,
+    gamma_matrix,
+    local_contact_rows,
+    rail_geometry,
+)
+from vbi_exudyn.assembly.vehicle import assemble_vehicle, static_equilibrium
+
+#: contacts per wheelset kind (Eq. 8: two normal + one tangential for a 3D wheelset)
+CONTACTS_PER_KIND = {KIND_3D: 3, KIND_VERTICAL: 1}
+#: the largest contact count of a wheelset; rows are padded to it for vectorised evaluation
+MAX_CONTACTS = 3
+#: local DOFs of a beam element (2 nodes x 6)
+ELEMENT_DOFS = 12
+
+
+@dataclass(frozen=True)
+class Axle:
+    """One axle of the train: a constrained wheelset or a prescribed load (moving force)."""
+
+    vehicle: int  #: [-] vehicle index
+    offset: float  #: [m] arc offset behind the train's front axle (<= 0)
+    kind: str  #: "3d", "vertical" (constrained) or "load" (prescribed only)
+    lam: slice  #: [-] slice of this axle's multipliers in the constrained set (empty for loads)
+    load: tuple[float, float]  #: [N] prescribed (normal, tangential) force on the rail side
+
+
+class CoupledModel:
+    """Everything the paper's scheme needs, assembled once per scenario."""
+
+    def __init__(self, scenario) -> None:
+        self.scenario = scenario
+        self.speed = float(scenario.speed)
+        self.fe = build_bridge(scenario.bridge)
+        self.cant = scenario.cant_angle
+        self.track_radius = scenario.track_radius
+        train = scenario.train
+        self.vehicles = [assemble_vehicle(spec, speed=self.speed, radius=self.track_radius,
+                                          cant=self.cant, gravity=scenario.gravity, g=scenario.g)
+                         for spec in train.vehicles]
+        self._assemble_vehicles()
+        self._assemble_axles(train.front_offsets)
+        self._assemble_bridge_maps()
+
+    # ----------------------------------------------------------- vehicles
+    def _assemble_vehicles(self) -> None:
+        sizes = [v.n_dof for v in self.vehicles]
+        self.vehicle_start = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
+        self.n_V = int(self.vehicle_start[-1])
+        blocks = lambda name: _block_diag([getattr(v, name) for v in self.vehicles], self.n_V)  # noqa: E731
+        self.M_V, self.C_V, self.K_V = blocks("M"), blocks("C"), blocks("K")
+        self.F_V = (np.concatenate([v.F for v in self.vehicles]) if self.n_V else np.zeros(0))
+        names = []
+        for i, v in enumerate(self.vehicles):
+            names.extend(f"vehicle{i}.{n}" for n in v.dof_names)
+        self.vehicle_dofs = tuple(names)
+        self.q0_V = np.zeros(self.n_V)
+        self.lam0_by_vehicle = []
+        for i, v in enumerate(self.vehicles):
+            if v.n_dof:
+                q0, lam0 = static_equilibrium(v)
+                self.q0_V[self.vehicle_start[i]:self.vehicle_start[i + 1]] = q0
+            else:
+                lam0 = np.zeros(0)
+            self.lam0_by_vehicle.append(np.asarray(lam0, dtype=float))
+
+    def _assemble_axles(self, front_offsets) -> None:
+        sc = self.scenario
+        track = sc.bridge.track
+        a_c = 0.0 if math.isinf(self.track_radius) else self.speed**2 / self.track_radius
+        g_eff = sc.g if sc.gravity else 0.0
+        c, s = math.cos(self.cant), math.sin(self.cant)
+        centre = gamma_matrix(KIND_LOAD, rail_geometry(
+            centre_offset=track.centre_offset, lower_rail_height=track.h, half_gauge=0.0,
+            cant=self.cant))
+        # rows [normal at the centreline, nothing, lateral at the centreline] of 2D/load axles
+        centre3 = np.vstack([centre[0], np.zeros(3), centre[1]])
+        axles, gammas, gamma3, wv_cols, lam0 = [], [], [], [], []
+        m = 0
+        for i, (veh, front) in enumerate(zip(self.vehicles, front_offsets, strict=True)):
+            k = 0
+            for off, load in veh.point_loads:  # moving-force axle of mass load / g
+                mass = load / sc.g
+                axles.append(Axle(i, front + off, KIND_LOAD, slice(m, m),
+                                  (mass * (g_eff * c + a_c * s), mass * (a_c * c - g_eff * s))))
+                gamma3.append(centre3)
+            lateral_share = (veh.total_mass / len(veh.wheelsets)) if veh.wheelsets else 0.0
+            for ws in veh.wheelsets:
+                n_c = CONTACTS_PER_KIND[ws.kind]
+                rails = rail_geometry(centre_offset=track.centre_offset, lower_rail_height=track.h,
+                                      half_gauge=ws.half_gauge, cant=self.cant)
+                gam = np.zeros((MAX_CONTACTS, 3))
+                gam[:n_c] = gamma_matrix(ws.kind, rails)
+                col = np.zeros((self.n_V, n_c))
+                col[self.vehicle_start[i]:self.vehicle_start[i + 1]] = ws.W
+                wv_cols.append(col)
+                lam0.append(self.lam0_by_vehicle[i][k:k + n_c])
+                k += n_c
+                # a 2D vehicle has no lateral DOF: the rail must supply the lateral force that
+                # keeps it on the curve, applied as a prescribed load (rigid in the lateral sense)
+                lat = 0.0 if ws.kind == KIND_3D else lateral_share * (a_c * c - g_eff * s)
+                axles.append(Axle(i, front + ws.offset, ws.kind, slice(m, m + n_c), (0.0, lat)))
+                gammas.append(gam)
+                gamma3.append(gam if ws.kind == KIND_3D else centre3)
+                m += n_c
+        # vehicles come front first and wheelsets front to rear: axles are in running order
+        self.axles = axles
+        self.axle_gamma3 = np.array(gamma3).reshape(-1, 3, 3)
+        self.n_lambda = m
+        self.W_V = np.hstack(wv_cols) if wv_cols else np.zeros((self.n_V, 0))
+        self.lam0 = np.concatenate(lam0) if lam0 else np.zeros(0)
+        self.ws_axles = [a for a in axles if a.kind != KIND_LOAD]
+        self.ws_offset = np.array([a.offset for a in self.ws_axles])
+        self.ws_gamma = np.array(gammas).reshape(-1, MAX_CONTACTS, 3)
+        self.ws_nc = np.array([a.lam.stop - a.lam.start for a in self.ws_axles], dtype=int)
+        # position of each (wheelset, contact) pair in the padded (K, 3) layout, in lambda order
+        self.valid = np.array([k * MAX_CONTACTS + c for k, a in enumerate(self.ws_axles)
+                               for c in range(a.lam.stop - a.lam.start)], dtype=int)
+        loaded = [a for a in axles if any(a.load)]
+        self.load_offset = np.array([a.offset for a in loaded])
+        self.load_values = np.array([a.load for a in loaded]).reshape(-1, 2)
+        self.load_gamma = np.broadcast_to(centre, (len(loaded), 2, 3))
+
+    # ------------------------------------------------------------- bridge
+    def _assemble_bridge_maps(self) -> None:
+        fe = self.fe
+        self.n_B = fe.n_dof
+        n_el = fe.n_elements
+        # P_e = R_e E_e maps reduced DOFs to local element DOFs; padded to 12 columns with a
+        # dummy DOF n_B (always zero), and one dummy element n_el (all zero) for "off the bridge"
+        self.elem_P = np.zeros((n_el + 1, ELEMENT_DOFS, ELEMENT_DOFS))
+        self.elem_idx = np.full((n_el + 1, ELEMENT_DOFS), self.n_B, dtype=int)
+        for e in range(n_el):
+            idx, E = fe.element_map(e)
+            self.elem_P[e, :, :len(idx)] = beam.rotation(fe.elem_psi[e]) @ E
+            self.elem_idx[e, :len(idx)] = idx
+        self.elem_s0 = fe.elem_s[:, 0]
+        self.elem_ds = fe.elem_s[:, 1] - fe.elem_s[:, 0]
+        self.elem_L = fe.elem_length
+        self.elem_kappa = self.elem_L / self.elem_ds  # d(chord x)/d(arc s)
+        self.length = float(fe.bridge.length)
+
+    def locate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Element index (n_el = off the bridge) and local chord coordinate for arc positions."""
+        s = np.asarray(s, dtype=float)
+        e = np.searchsorted(self.elem_s0, s, side="right") - 1
+        e = np.clip(e, 0, len(self.elem_s0) - 1)
+        on = (s >= 0.0) & (s <= self.length)
+        x = np.where(on, (s - self.elem_s0[e]) * self.elem_kappa[e], 0.0)
+        return np.where(on, e, len(self.elem_s0)), x
+
+    def bridge_rows(self, s: np.ndarray, gamma: np.ndarray):
+        """Reduced-DOF bridge rows of contacts at arc positions ``s``.
+
+        Parameters
+        ----------
+        s
+            (...,) [m] arc positions.
+        gamma
+            (..., n_c, 3) Gamma rows of each position.
+
+        Returns
+        -------
+        idx : (..., 12) reduced DOF indices (dummy index n_B where padded or off the bridge)
+        rows : (..., 3, n_c, 12) [w_B, dw_B/ds, d2w_B/ds2] for each contact, over ``idx``
+        """
+        s = np.asarray(s, dtype=float)
+        e, x = self.locate(s)
+        shape = np.zeros(s.shape + (3, 3, ELEMENT_DOFS))
+        on = e < len(self.elem_s0)
+        if on.any():
+            L_on = self.elem_L[e[on]]
+            for L in np.unique(L_on):
+                sel = np.zeros_like(on)
+                sel[on] = np.isclose(L_on, L, rtol=0.0, atol=_LENGTH_GROUP_TOLERANCE)
+                shape[sel] = beam.shape_rows(x[sel], float(L)).reshape(-1, 3, 3, ELEMENT_DOFS)
+        kappa = np.where(on, self.elem_kappa[np.minimum(e, len(self.elem_s0) - 1)], 0.0)
+        shape[..., 1, :, :] *= kappa[..., None, None]
+        shape[..., 2, :, :] *= (kappa**2)[..., None, None]
+        local = local_contact_rows(shape, gamma)  # (..., 3, n_c, 12)
+        rows = local @ self.elem_P[e][..., None, :, :]
+        return self.elem_idx[e], rows
+
+    # ------------------------------------------------------------- motion
+    def wheelset_positions(self, t: float | np.ndarray) -> np.ndarray:
+        """(..., K) [m] arc positions of the constrained wheelsets at time(s) ``t``."""
+        s_front = self.scenario.front_start + self.speed * np.asarray(t, dtype=float)
+        return s_front[..., None] + self.ws_offset
+
+    def load_positions(self, t: float | np.ndarray) -> np.ndarray:
+        """(..., P) [m] arc positions of the prescribed loads."""
+        s_front = self.scenario.front_start + self.speed * np.asarray(t, dtype=float)
+        return s_front[..., None] + self.load_offset
+
+    def bridge_load(self, t: float) -> np.ndarray:
+        """(n_B + 1,) prescribed-load vector on the bridge at ``t`` (last entry the dummy DOF)."""
+        f = np.zeros(self.n_B + 1)
+        if len(self.load_offset):
+            idx, rows = self.bridge_rows(self.load_positions(t), self.load_gamma)
+            np.add.at(f, idx, -np.einsum("pcj,pc->pj", rows[:, 0], self.load_values))
+        f[-1] = 0.0
+        return f
+
+
+#: [m] chord lengths closer than this are one group for the vectorised shape functions
+_LENGTH_GROUP_TOLERANCE = 1e-12
+
+
+def _block_diag(blocks: list[np.ndarray], n: int) -> np.ndarray:
+    out = np.zeros((n, n))
+    i = 0
+    for b in blocks:
+        k = b.shape[0]
+        out[i:i + k, i:i + k] = b
+        i += k
+    return out
+
+
+def sparse_block(a) -> sp.csr_matrix:
+    """CSR copy of a sparse or dense matrix."""
+    return sp.csr_matrix(a)

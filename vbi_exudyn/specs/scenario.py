@@ -1,0 +1,116 @@
+"""A scenario: bridge, train, speed, start and duration -- everything a run needs."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from vbi_exudyn.specs._validate import Problems
+from vbi_exudyn.specs.train import Train, as_train
+from vbi_exudyn.units import STANDARD_GRAVITY
+
+#: [rad] largest balanced cant accepted.  Eq. (32) at 300 km/h and R = 2500 m gives 0.28 rad,
+#: which the paper studies although no real track is canted that much (about 0.12 rad is the
+#: practical maximum); beyond ~0.35 rad (20 deg) the small-rotation vehicle model loses meaning.
+MAX_BALANCED_CANT = 0.35
+
+#: [m] allowed mismatch between the track's half rail spacing (e2 - e1) / 2 and a 3D vehicle's
+#: half gauge: the wheel contact points must lie on the rails the bridge model loads.
+GAUGE_MISMATCH_TOLERANCE = 0.01
+
+
+@dataclass(frozen=True, kw_only=True)
+class Scenario:
+    """One run: a train crossing a bridge at constant speed.
+
+    Parameters
+    ----------
+    bridge
+        The :class:`~vbi_exudyn.specs.bridge.Bridge`.
+    train
+        A :class:`~vbi_exudyn.specs.train.Train` or a single vehicle spec.
+    speed
+        [m/s] constant speed (use :func:`vbi_exudyn.kmh` for km/h).
+    front_start
+        [m] arc position of the train's front axle at t = 0 (s = 0 is the first support).
+        The default 0 starts the front axle on the first support; a negative value starts the
+        train on the rigid approach track; a positive value puts the vehicle's weight suddenly
+        on the undeformed bridge.
+    duration
+        [s] end time; ``None`` runs until the last axle has left the bridge, plus ``tail``.
+    tail
+        [s] free vibration after the last axle has left (only when ``duration`` is None).
+    gravity
+        Whether the vehicles' weight acts (the bridge's dead load never does: displacements are
+        measured from its static equilibrium).
+    g
+        [m/s^2] gravitational acceleration.
+    name
+        Label used in reports.
+    """
+
+    bridge: object  #: [-] Bridge spec
+    train: object  #: [-] Train or a single vehicle spec
+    speed: float  #: [m/s] constant train speed
+    front_start: float = 0.0  #: [m] arc position of the front axle at t = 0
+    duration: float | None = None  #: [s] end time; None = last axle off the bridge + tail
+    tail: float = 0.0  #: [s] free-vibration time after the last axle leaves
+    gravity: bool = True  #: [-] vehicle weight on/off
+    g: float = STANDARD_GRAVITY  #: [m/s^2]
+    name: str = ""  #: [-] label
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "train", as_train(self.train))
+        p = Problems("Scenario")
+        p.positive("speed", self.speed)
+        p.finite("front_start", self.front_start)
+        if self.duration is not None:
+            p.positive("duration", self.duration)
+        p.non_negative("tail", self.tail)
+        p.positive("g", self.g)
+        if not isinstance(self.train, Train):
+            p.add("train", self.train, "give a Train or a vehicle spec")
+        cant = self.bridge.cant
+        if isinstance(cant, str) and cant == "balanced" and p.items == []:
+            phi = self.cant_angle
+            if phi > MAX_BALANCED_CANT:
+                p.add("bridge.cant", f"balanced = {phi:.3f} rad", f"exceeds {MAX_BALANCED_CANT} rad "
+                      "at this speed and radius; lower the speed or give a cant value")
+        gauge_half = 0.5 * self.bridge.track.gauge
+        for i, veh in enumerate(self.train.vehicles):
+            la = getattr(veh, "half_gauge", None)
+            if la is not None and abs(la - gauge_half) > GAUGE_MISMATCH_TOLERANCE:
+                p.add(f"train.vehicles[{i}].half_gauge", la, f"must match the track's half rail "
+                      f"spacing (e2 - e1)/2 = {gauge_half:.4f} m within {GAUGE_MISMATCH_TOLERANCE} m")
+        p.raise_if_any()
+
+    @property
+    def track_radius(self) -> float:
+        """[m] plan radius of the track centreline (the deck axis radius minus its lateral offset)."""
+        if not math.isfinite(self.bridge.radius):
+            return math.inf
+        return self.bridge.radius - self.bridge.track.centre_offset
+
+    @property
+    def cant_angle(self) -> float:
+        """[rad] the resolved cant; "balanced" gives atan(v^2 / (R g)) on the track radius.
+
+        Eq. (32) is the small-angle form v^2/(R g); the arctangent is the exact balance of the
+        canted-frame lateral forces m (g sin phi - v^2/R cos phi) = 0 that both formulations use.
+        """
+        cant = self.bridge.cant
+        if isinstance(cant, str):
+            radius = self.track_radius
+            return 0.0 if math.isinf(radius) else math.atan(self.speed**2 / (radius * self.g))
+        return float(cant)
+
+    @property
+    def end_time(self) -> float:
+        """[s] the time the run ends."""
+        if self.duration is not None:
+            return float(self.duration)
+        last_axle = self.front_start - self.train.length
+        return (self.bridge.length - last_axle) / self.speed + self.tail
+
+
+__all__ = ["GAUGE_MISMATCH_TOLERANCE", "MAX_BALANCED_CANT", "Scenario"]

@@ -1,0 +1,99 @@
+"""A train: any sequence of vehicles with the axle gaps between them."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from vbi_exudyn.specs._validate import Problems
+
+#: [m] default gap between the rear axle of one car and the front axle of the next: a 25-26 m
+#: coach whose outer axles span about 20 m (2 l_c + 2 l_t) leaves about 5 m to the next coach.
+DEFAULT_AXLE_GAP = 5.0
+
+
+def vehicle_axle_offsets(vehicle: object) -> tuple[float, ...]:
+    """Arc offsets of a vehicle's axles behind its front axle, front first, [m] (0, negative...).
+
+    Works on the spec alone (no assembly), so a train can be checked when it is built.
+    """
+    if hasattr(vehicle, "axle_loads"):  # MovingForce
+        offs = [0.0]
+        for d in vehicle.axle_spacings:
+            offs.append(offs[-1] - d)
+        return tuple(offs)
+    if hasattr(vehicle, "half_bogie_spacing"):  # Car3D
+        lc, lt = vehicle.half_bogie_spacing, vehicle.half_wheelbase
+        return (0.0, -2 * lt, -2 * lc, -2 * lc - 2 * lt)
+    if hasattr(vehicle, "half_wheelbase"):  # HalfCar
+        return (0.0, -2 * vehicle.half_wheelbase)
+    return (0.0,)  # SprungMass
+
+
+@dataclass(frozen=True, kw_only=True)
+class Train:
+    """Vehicles in running order (front first) and the gaps between them.
+
+    Parameters
+    ----------
+    vehicles
+        Vehicle specs (``MovingForce``, ``SprungMass``, ``HalfCar``, ``Car3D``), front first.
+    gaps
+        [m] distance from the rear axle of vehicle ``i`` to the front axle of vehicle ``i + 1``;
+        ``len(gaps) == len(vehicles) - 1``.  A gap <= 0 would make vehicles overlap.
+    """
+
+    vehicles: tuple[object, ...]  #: [-] vehicle specs, front first
+    gaps: tuple[float, ...] = ()  #: [m] rear axle of vehicle i to front axle of vehicle i+1
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "vehicles", tuple(self.vehicles))
+        object.__setattr__(self, "gaps", tuple(float(g) for g in self.gaps))
+        p = Problems("Train")
+        if not self.vehicles:
+            p.add("vehicles", self.vehicles, "give at least one vehicle")
+        if len(self.gaps) != max(len(self.vehicles) - 1, 0):
+            p.add("gaps", self.gaps, f"give {max(len(self.vehicles) - 1, 0)} gaps, one between "
+                  "each pair of consecutive vehicles")
+        for i, g in enumerate(self.gaps):
+            if not g > 0.0:
+                p.add(f"gaps[{i}]", g, "must be > 0: vehicles of a train may not overlap")
+        p.raise_if_any()
+
+    @classmethod
+    def uniform(cls, vehicle: object, count: int, gap: float = DEFAULT_AXLE_GAP) -> Train:
+        """``count`` identical vehicles, ``gap`` [m] between rear and next front axle."""
+        p = Problems("Train.uniform")
+        p.positive_int("count", count)
+        p.raise_if_any()
+        return cls(vehicles=(vehicle,) * count, gaps=(gap,) * (count - 1))
+
+    @property
+    def front_offsets(self) -> tuple[float, ...]:
+        """[m] arc offset of each vehicle's front axle behind the train's front axle (<= 0)."""
+        offs, pos = [], 0.0
+        for i, veh in enumerate(self.vehicles):
+            offs.append(pos)
+            pos += vehicle_axle_offsets(veh)[-1] - (self.gaps[i] if i < len(self.gaps) else 0.0)
+        return tuple(offs)
+
+    @property
+    def axle_offsets(self) -> tuple[float, ...]:
+        """[m] every axle's offset behind the train's front axle, in running order."""
+        out: list[float] = []
+        for front, veh in zip(self.front_offsets, self.vehicles, strict=True):
+            out.extend(front + o for o in vehicle_axle_offsets(veh))
+        return tuple(out)
+
+    @property
+    def length(self) -> float:
+        """[m] distance from the first to the last axle."""
+        return -self.axle_offsets[-1]
+
+
+def as_train(train_or_vehicle: object) -> Train:
+    """Wrap a single vehicle spec into a one-vehicle :class:`Train`."""
+    return train_or_vehicle if isinstance(train_or_vehicle, Train) else Train(
+        vehicles=(train_or_vehicle,))
+
+
+__all__ = ["DEFAULT_AXLE_GAP", "Train", "as_train", "vehicle_axle_offsets"]
