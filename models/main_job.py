@@ -1,0 +1,82 @@
+"""Main job: the paper's Table 1 curved bridge (R = 5000 m), one 27-DOF car at 300 km/h.
+
+No self-excitations, no cant, the car entering in equilibrium on the rigid curve (the paper's
+"long entry spiral").  Runs every available formulation, prints peak responses, writes the
+histories (NPZ, CSV) and the figures in the paper's layout to ``--out`` (default ``out/``),
+and, when two formulations ran, their cross-validation.
+
+    python models/main_job.py [--out DIR] [--solvers condensation exudyn] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from vbi_exudyn import SOLVERS, Scenario, default_car3d, kmh, solve, table1_bridge
+from vbi_exudyn.post import indices
+from vbi_exudyn.post.plotting import plot_bridge_response, plot_vehicle_response
+
+#: the scenario: Table 1 bridge, R = 5000 m, one default car at 300 km/h
+SCENARIO = Scenario(bridge=table1_bridge(radius=5000.0), train=default_car3d(), speed=kmh(300),
+                    name="Table 1 bridge, R = 5000 m, one 27-DOF car, 300 km/h")
+#: [s] the quick variant stops once the car is fully on the bridge (for tests)
+QUICK_DURATION = 0.15
+
+
+def main(argv: list[str] | None = None) -> dict[str, object]:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="out", help="output folder")
+    ap.add_argument("--solvers", nargs="+", default=None,
+                    help=f"formulations to run (default: all of {sorted(set(SOLVERS) - {'dense'})})")
+    ap.add_argument("--quick", action="store_true", help="short run (smoke test)")
+    args = ap.parse_args(argv)
+    scenario = SCENARIO
+    if args.quick:
+        from dataclasses import replace
+
+        scenario = replace(SCENARIO, duration=QUICK_DURATION)
+    names = args.solvers or sorted(set(SOLVERS) - {"dense"})
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"{scenario.name}: track radius {scenario.track_radius:.2f} m, "
+          f"cant {scenario.cant_angle:.4f} rad, {scenario.end_time:.3f} s")
+    results = {}
+    for name in names:
+        r = solve(scenario, solver=name)
+        results[name] = r
+        print(f"\n[{name}] {r.stats.steps} steps in {r.stats.wall_time:.2f} s "
+              f"({r.stats.steps_per_second:.0f} steps/s)")
+        for key, value in r.summary().items():
+            print(f"  {key:45s} {value: .6g}")
+        checks = [indices.check_limits(r.derail_factor().max(axis=-1).max(axis=-1),
+                                       indices.CHINA_DERAIL_LIMIT, "derail factor", r.t),
+                  indices.check_limits(r.offload_factor().max(axis=-1),
+                                       indices.CHINA_OFFLOAD_LIMIT, "offload factor", r.t)]
+        for c in checks:
+            print(f"  {c.name:45s} worst {c.worst:.3f} at t = {c.time_of_worst:.3f} s, "
+                  f"limit {c.limit}: {'pass' if c.passed else 'FAIL'}")
+        r.to_npz(out / f"main_job_{name}.npz")
+        r.to_csv(out / f"main_job_{name}.csv")
+    plot_bridge_response(results, out / "main_job_bridge.png", title=scenario.name)
+    plot_vehicle_response(results, out / "main_job_vehicle.png", title=scenario.name)
+    if len(results) >= 2:
+        from vbi_exudyn.compare import compare
+
+        a, b = list(results)[:2]
+        cmp = compare(results[a], results[b])
+        print(f"\ncross-validation {b} against {a}:")
+        print(cmp.table())
+        cmp.plot(out / "main_job_compare.png")
+    print(f"\nwrote {out.resolve()}")
+    r0 = results[names[0]]
+    assert np.all(r0.normal_forces > 0), "a wheel lost contact"
+    assert r0.stats.max_constraint_residual < 1e-9
+    return results
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
