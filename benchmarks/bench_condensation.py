@@ -73,8 +73,9 @@ def _blas_line(np) -> str:
     """One line naming the BLAS numpy was built against."""
     try:
         blas = np.show_config(mode="dicts")["Build Dependencies"]["blas"]
-        return f"{blas.get('name')} {blas.get('version')} | {blas.get('openblas configuration', '')}"
-    except Exception as exc:  # noqa: BLE001 (older numpy: no dict mode)
+        config = blas.get("openblas configuration", "")
+        return f"{blas.get('name')} {blas.get('version')} | {config}"
+    except Exception as exc:  # older numpy: no dict mode
         return f"unavailable ({exc})"
 
 
@@ -157,12 +158,12 @@ def main() -> int:
     n_V_b = len(res_b.vehicle_dofs)
     n_ax = res_b.contact_forces.shape[1]
     offs = np.asarray(train_b.axle_offsets)
-    on_deck = [int(np.sum((0.0 <= s) & (s <= bridge_b.length)))
-               for s in (TRAIN_FRONT_START + offs, TRAIN_FRONT_START + speed * dur_b + offs)]
+    fronts = TRAIN_FRONT_START + speed * np.linspace(0.0, dur_b, 1001)
+    on_deck = [int(np.sum((0.0 <= f + offs) & (f + offs <= bridge_b.length))) for f in fronts]
     print(f"  (b) {res_b.stats.steps} steps, t = 0..{dur_b} s, front axle s = "
           f"{TRAIN_FRONT_START:.0f} -> {TRAIN_FRONT_START + speed * dur_b:.0f} m on a "
           f"{bridge_b.length:.0f} m deck (train {train_b.length:.0f} m, axles on the deck "
-          f"{on_deck[0]} -> {on_deck[1]} of {n_ax}); {n_V_b} vehicle + {n_B_b} bridge DOFs, "
+          f"{min(on_deck)}..{max(on_deck)} of {n_ax}); {n_V_b} vehicle + {n_B_b} bridge DOFs, "
           f"{3 * n_ax} multipliers; incl. set-up {res_b.stats.steps_per_second:.0f} steps/s "
           f"(wall {res_b.stats.wall_time:.2f} s)")
     print(f"train (10 cars, 7 spans, 140 el) condensation [target >= {TARGET_TRAIN:,.0f}, "

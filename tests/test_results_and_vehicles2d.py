@@ -1,0 +1,95 @@
+"""Result export and derived quantities; the 2D half car against its independent modal solution."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import SPAN, beam_constants, straight_bridge
+
+from vbi_exudyn import (
+    HalfCar,
+    OutputRequest,
+    Scenario,
+    TrackPosition,
+    Train,
+    default_car3d,
+    kmh,
+    solve,
+    table1_bridge,
+)
+from validation.references import half_car_modal
+
+#: [-] half car vs the modal reference, relative to each quantity's peak (as the sprung mass)
+HALF_CAR_TOLERANCE = 1e-2
+#: [-] modes of the continuous reference
+REFERENCE_MODES = 30
+
+
+@pytest.fixture(scope="module")
+def short_run():
+    sc = Scenario(bridge=table1_bridge(radius=2500.0), train=Train.uniform(default_car3d(), 2),
+                  speed=kmh(250), duration=0.2)
+    return solve(sc, output=OutputRequest(points=(7.5, 15.0), every=5))
+
+
+def test_result_shapes_and_signs(short_run):
+    r = short_run
+    n_t = len(r.t)
+    assert r.bridge["vertical"].shape == (n_t, 2)
+    assert r.contact_forces.shape == (n_t, 8, 3)
+    assert r.vehicle_displacement.shape == (n_t, 54) and len(r.vehicle_dofs) == 54
+    assert r.carbody_acceleration.shape == (n_t, 2, 2)
+    assert r.derail_factor().shape == (n_t, 8, 2) and r.offload_factor().shape == (n_t, 8)
+    # gravity pushes the deck down and the centrifugal force outward (-Z^t)
+    assert r.bridge_displacement(15.0, "vertical").min() < 0.0
+    assert r.bridge_displacement(15.0, "radial").min() < 0.0
+    assert np.all(r.normal_forces > 0.0)
+    # on a right-hand curve without cant the outer (left, -Z^t) wheel carries more
+    assert np.all(r.static_contact_forces[:, 1] > r.static_contact_forces[:, 0])
+    np.testing.assert_allclose(r.vehicle_displacement[0], 0.0, atol=1e-15)
+    with pytest.raises(ValueError, match="`s`"):
+        r.bridge_displacement(3.0)
+
+
+def test_npz_and_csv_round_trip(short_run, tmp_path):
+    r = short_run
+    data = np.load(r.to_npz(tmp_path / "run.npz"))
+    np.testing.assert_array_equal(data["bridge.vertical"], r.bridge["vertical"])
+    np.testing.assert_array_equal(data["contact_forces"], r.contact_forces)
+    rows = (tmp_path / "run.csv")
+    r.to_csv(rows)
+    table = np.loadtxt(rows, delimiter=",", skiprows=1)
+    assert table.shape[0] == len(r.t)
+    np.testing.assert_allclose(table[:, 0], r.t)
+
+
+def test_impact_factor_matches_its_definition(short_run):
+    r = short_run
+    ps = r.pseudo_static["vertical"][:, 1]
+    rs = ps[np.argmax(np.abs(ps))]
+    rd = r.bridge["vertical"][:, 1].min()
+    assert r.impact_factor("vertical", 15.0) == pytest.approx((rd - rs) / rs, rel=1e-12)
+
+
+def test_half_car_matches_independent_modal_solution(section):
+    EI, mu, _ = beam_constants(section)
+    bridge = straight_bridge(section, ratio=0.0, track=TrackPosition(e1=-0.75, e2=0.75, h=0.0))
+    car = HalfCar(body_mass=30e3, body_pitch_inertia=1.2e6, wheel_mass=2e3, stiffness=1.2e6,
+                  damping=4e4, half_wheelbase=4.0)
+    v = 25.0  # the paper's Sec. 3 speed for the 4-DOF vehicle
+    sc = Scenario(bridge=bridge, train=car, speed=v, front_start=0.0)
+    res = solve(sc, dt=2e-4, output=OutputRequest(every=5))
+    ref = half_car_modal(res.t, body_mass=30e3, pitch_inertia=1.2e6, half_wheelbase=4.0,
+                         stiffness=1.2e6, damping=4e4, wheel_mass=2e3, v=v, L=SPAN, EI=EI, mu=mu,
+                         zeta=0.0, n_modes=REFERENCE_MODES)
+    # a wheel entering or leaving the (deflected, sloped) span jumps in velocity (the support
+    # takes an impulse) and the body's damper force jumps with it; at the output sample of that
+    # instant the reference reports the phase after the jump and the FE solver the phase
+    # before, so skip those samples
+    t_jump = np.array([2 * car.half_wheelbase / v, SPAN / v, (SPAN + 2 * car.half_wheelbase) / v])
+    keep = np.min(np.abs(res.t[:, None] - t_jump[None, :]), axis=1) > 0.5 * (res.t[1] - res.t[0])
+    rel = lambda a, b: np.max(np.abs(a - b)[keep]) / np.max(np.abs(b))  # noqa: E731
+    assert rel(res.bridge_displacement(SPAN / 2), ref["bridge_deflection"]) < HALF_CAR_TOLERANCE
+    assert rel(res.vehicle_acceleration[:, 0], ref["body_acceleration"]) < HALF_CAR_TOLERANCE
+    normal = 2 * res.contact_forces[:, :, 0]  # single contact: half reported per side
+    assert rel(normal, ref["contact_force"]) < HALF_CAR_TOLERANCE

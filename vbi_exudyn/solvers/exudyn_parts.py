@@ -1,0 +1,311 @@
+r"""Building blocks of the Exudyn formulation: track geometry, rail rows, vehicle bodies, bridge.
+
+Everything here is numpy; only :mod:`vbi_exudyn.solvers.exudyn_solver` touches exudyn.  Nothing
+comes from the condensation scheme: no vehicle matrices, no trajectory-frame inertia, no Gamma
+rows.  Shared with it are the scenario, the FE bridge (its element matrices, maps and shape
+functions) and the rail-head positions of :func:`vbi_exudyn.assembly.contact.rail_geometry`.
+
+Track geometry (CONVENTIONS): the deck axis is the circle X = R sin(s/R), Z = R (1 - cos(s/R))
+(straight: X = s), centre of curvature c0 = (0, 0, R).  A body whose frame sits at deck arc s
+has its frame origin on the track centreline, the point (y_c, z_c) of the deck cross-section
+at s (rail plane, midway between the rails), and axes [x tangent, y normal of the canted track
+plane, z lateral in it toward the centre].  All frames of one train are one rigid "turntable"
+rotated about the vertical through c0 (translated along X on straight track): a point fixed in
+it moves along its circle with deck-arc rate v, so the whole train is tied to ONE prescribed
+body.  (On a curve the track centreline has radius R - z_c, so a body's path speed is
+v (R - z_c) / R: the deck arc, not the centreline arc, advances at v; see the docs.)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from vbi_exudyn.assembly import beam
+from vbi_exudyn.assembly.contact import rail_geometry
+from vbi_exudyn.specs.vehicle import Car3D, HalfCar, MovingForce, SpringDamper, SprungMass
+
+# ------------------------------------------------------------------------------ track geometry
+
+
+@dataclass(frozen=True)
+class Track:
+    """Plan geometry of the deck axis and of the canted track (module docstring).
+
+    ``radius`` [m] of the deck axis (inf = straight), ``cant`` [rad], ``speed`` [m/s] of the
+    deck arc position, ``centre`` (y_c, z_c) [m] of the track centreline in the deck section.
+    """
+
+    radius: float
+    cant: float
+    speed: float
+
+    @property
+    def curved(self) -> bool:
+        return math.isfinite(self.radius)
+
+    @property
+    def omega(self) -> np.ndarray:
+        """[rad/s] angular velocity of every track frame, (3,): -v/R about +Y (turns right)."""
+        return np.array([0.0, -self.speed / self.radius if self.curved else 0.0, 0.0])
+
+    def axis(self, s: float) -> tuple[np.ndarray, np.ndarray]:
+        """Deck-axis point P(s) (3,) and the deck's local lateral axis e_z(s) (3,)."""
+        if not self.curved:
+            return np.array([s, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
+        th = s / self.radius
+        p = np.array([self.radius * math.sin(th), 0.0, 2.0 * self.radius * math.sin(0.5 * th) ** 2])
+        return p, np.array([-math.sin(th), 0.0, math.cos(th)])
+
+    def frame(self, s: float) -> np.ndarray:
+        """(3, 3) columns = [tangent, track normal n, in-plane lateral t] at deck arc ``s``."""
+        _, ez = self.axis(s)
+        ex = np.array([ez[2], 0.0, -ez[0]])  # e_z x e_Y... = tangent (cos, 0, sin)
+        c, sn = math.cos(self.cant), math.sin(self.cant)
+        ey = np.array([0.0, 1.0, 0.0])
+        n = c * ey + sn * ez
+        t = -sn * ey + c * ez
+        return np.column_stack([ex, n, t])
+
+    def section_point(self, s: float, y: float, z: float) -> np.ndarray:
+        """[m] inertial position of the deck-section point (y, z) (relative to the shear centre)."""
+        p, ez = self.axis(s)
+        return p + np.array([0.0, y, 0.0]) + z * ez
+
+    def turntable_pose(self, t: float) -> tuple[np.ndarray, float]:
+        """Prescribed turntable coordinates at time ``t``: (translation (3,), yaw angle)."""
+        if not self.curved:
+            return np.array([self.speed * t, 0.0, 0.0]), 0.0
+        return np.zeros(3), -self.speed * t / self.radius
+
+    @property
+    def turntable_origin(self) -> np.ndarray:
+        """[m] turntable reference point: the centre of curvature (straight: the origin)."""
+        return np.array([0.0, 0.0, self.radius]) if self.curved else np.zeros(3)
+
+
+def rot_y(angle: float) -> np.ndarray:
+    """Rotation about +Y by ``angle`` [rad] (turns x toward -z)."""
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+# ------------------------------------------------------------------------------ rail rows
+
+
+class RailRows:
+    """3D displacement of a rail point of the FE deck, built from the shared shape functions.
+
+    A deck-section point p = (0, y_r, z_r) of the element's local frame moves by
+    ``delta = (u, v, w) + r x p`` with u linear, v and w Hermite, r_x linear, r_y = -w',
+    r_z = v' (Euler-Bernoulli kinematics of beam.py).  :meth:`row` returns
+    ``d . delta`` for a global direction d as a row over the bridge's reduced DOFs.
+    """
+
+    def __init__(self, fe) -> None:
+        self.fe = fe
+        self.n_B = fe.n_dof
+        self._RE = []  # per element: (idx, R_e E_e) mapping reduced DOFs -> local element DOFs
+        for e in range(fe.n_elements):
+            idx, E = fe.element_map(e)
+            self._RE.append((idx, beam.rotation(fe.elem_psi[e]) @ E))
+        self._R0 = [beam.rotation_3(psi) for psi in fe.elem_psi]
+
+    def local_point_rows(self, x: float, L: float, y_r: float, z_r: float) -> np.ndarray:
+        """(3, 12) rows of the local displacement (x, y, z) of point (y_r, z_r) at chord x."""
+        sh = beam.shape_rows(x, L)
+        xi = x / L
+        u = np.zeros(12)
+        u[0], u[6] = 1.0 - xi, xi
+        v, w, rx = sh[0, beam.V], sh[0, beam.W], sh[0, beam.RX]
+        rz, ry = sh[1, beam.V], -sh[1, beam.W]
+        return np.vstack([u + ry * z_r - rz * y_r, v - rx * z_r, w + rx * y_r])
+
+    def row(self, s: float, y_r: float, z_r: float, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(idx, row): ``d . delta(s) = row @ q_B[idx]``; empty when ``s`` is off the deck."""
+        e, x = self.fe.locate(s)
+        if e < 0:
+            return np.zeros(0, dtype=int), np.zeros(0)
+        idx, RE = self._RE[e]
+        dl = self._R0[e] @ d  # direction in element-local axes
+        loc = dl @ self.local_point_rows(x, self.fe.elem_length[e], y_r, z_r)
+        return idx, loc @ RE
+
+
+# ------------------------------------------------------------------------------ vehicles
+
+#: body kinds: which relative motions (in its track frame) the body keeps free
+FREE = "free"  #: car body, bogie: all but the tangential position (5 DOFs)
+WHEELSET = "wheelset"  #: vertical, lateral, roll (yaw and spin follow the track)
+LUMPED = "lumped"  #: normal translation only (sprung mass, wheels of 2D vehicles)
+PITCHING = "pitching"  #: normal translation and pitch (half-car body)
+
+#: constrained axes of the tie to the track frame [x, y, z, rx, ry, rz] per kind
+TIE_AXES = {FREE: [1, 0, 0, 0, 0, 0], WHEELSET: [1, 0, 0, 0, 1, 1],
+            LUMPED: [1, 0, 1, 1, 1, 1], PITCHING: [1, 0, 1, 1, 1, 0]}
+#: reported DOFs per kind, names and how to read them from (p (3,), alpha (3,)) = relative
+#: translation (x, y, z) and rotation vector (roll x, yaw y, pitch z) in the track frame
+KIND_DOFS = {FREE: (("y", 0, 1), ("z", 0, 2), ("psi", 1, 1), ("phi", 1, 0), ("theta", 1, 2)),
+             WHEELSET: (("y", 0, 1), ("z", 0, 2), ("phi", 1, 0)),
+             LUMPED: (("y", 0, 1),), PITCHING: (("y", 0, 1), ("theta", 1, 2))}
+
+#: [-] a body without mass (massless wheel of a SprungMass) gets this fraction of the vehicle
+#: mass: exudyn's initial-acceleration and Newton systems need a regular mass matrix for the
+#: EP normalisation; 1e-9 of the vehicle changes contact forces by ~1e-9 (far below tolerances)
+MASSLESS_FRACTION = 1e-9
+
+
+@dataclass
+class BodyDef:
+    """One rigid body of a vehicle: mass [kg], principal inertia (roll, yaw, pitch) [kg m^2],
+    arc offset behind the vehicle's front axle [m], CG height above the rail plane [m]."""
+
+    name: str
+    kind: str
+    mass: float
+    inertia: tuple[float, float, float]
+    offset: float
+    height: float
+
+
+@dataclass
+class ContactDef:
+    """Wheel-rail contacts of one axle: "3d" (right, left, tangential) or "vertical" (one)."""
+
+    body: str
+    kind: str
+    offset: float
+    half_gauge: float
+    wheel_radius: float
+
+
+@dataclass
+class VehicleDef:
+    """A vehicle as Exudyn will build it: bodies, springs (SpringDamper list), contacts."""
+
+    spec: object
+    bodies: list[BodyDef] = field(default_factory=list)
+    springs: list[SpringDamper] = field(default_factory=list)
+    contacts: list[ContactDef] = field(default_factory=list)
+    loads: list[tuple[float, float]] = field(default_factory=list)  #: MovingForce (offset, N)
+
+    @property
+    def dof_names(self) -> tuple[str, ...]:
+        return tuple(f"{b.name}.{d[0]}" for b in self.bodies for d in KIND_DOFS[b.kind])
+
+
+def vehicle_def(spec) -> VehicleDef:
+    """Bodies, springs and contacts of a vehicle spec (the Car3D's own suspension list)."""
+    if isinstance(spec, Car3D):
+        return _car3d_def(spec)
+    if isinstance(spec, SprungMass):
+        return _sprung_mass_def(spec)
+    if isinstance(spec, HalfCar):
+        return _half_car_def(spec)
+    if isinstance(spec, MovingForce):
+        return VehicleDef(spec=spec, loads=list(zip(spec.axle_offsets, spec.axle_loads,
+                                                    strict=True)))
+    raise TypeError(f"exudyn solver: `vehicle` of type {type(spec).__name__} is not supported; "
+                    "give a MovingForce, SprungMass, HalfCar or Car3D")
+
+
+def _car3d_def(spec: Car3D) -> VehicleDef:
+    layout = spec.body_layout()
+    vd = VehicleDef(spec=spec, springs=list(spec.suspension()))
+    for name, (off, h) in layout.items():
+        if name == "car":
+            vd.bodies.append(BodyDef(name, FREE, spec.car_mass, spec.car_inertia, off, h))
+        elif name.startswith("bogie"):
+            vd.bodies.append(BodyDef(name, FREE, spec.bogie_mass, spec.bogie_inertia, off, h))
+        else:
+            # yaw and pitch are constrained: equal values make the Omega^2 roll term vanish
+            # (I_yaw - I_pitch = 0), as in the paper's wheelset; they only load the tie.
+            j = spec.wheelset_roll_inertia
+            vd.bodies.append(BodyDef(name, WHEELSET, spec.wheelset_mass, (j, j, j), off, h))
+            vd.contacts.append(ContactDef(name, "3d", off, spec.half_gauge, spec.wheel_radius))
+    order = {n: i for i, n in enumerate(("car", "bogie1", "bogie2", "wheelset1", "wheelset2",
+                                         "wheelset3", "wheelset4"))}
+    vd.bodies.sort(key=lambda b: order[b.name])
+    return vd
+
+
+def _lumped_inertia(mass: float) -> tuple[float, float, float]:
+    """Rotations of lumped bodies are tied; a 1 m radius of gyration keeps the mass matrix regular."""
+    return (mass, mass, mass)
+
+
+def _sprung_mass_def(spec: SprungMass) -> VehicleDef:
+    mw = spec.wheel_mass if spec.wheel_mass > 0 else MASSLESS_FRACTION * spec.body_mass
+    vd = VehicleDef(spec=spec)
+    vd.bodies = [BodyDef("body", LUMPED, spec.body_mass, _lumped_inertia(spec.body_mass), 0.0, 0.0),
+                 BodyDef("wheel", LUMPED, mw, _lumped_inertia(mw), 0.0, 0.0)]
+    vd.springs = [SpringDamper(name="suspension", body_a="body", point_a=(0.0, 0.0, 0.0),
+                               body_b="wheel", point_b=(0.0, 0.0, 0.0),
+                               stiffness=(0.0, spec.stiffness, 0.0),
+                               damping=(0.0, spec.damping, 0.0))]
+    vd.contacts = [ContactDef("wheel", "vertical", 0.0, 0.0, 0.0)]
+    return vd
+
+
+def _half_car_def(spec: HalfCar) -> VehicleDef:
+    L = spec.half_wheelbase
+    mw = spec.wheel_mass if spec.wheel_mass > 0 else MASSLESS_FRACTION * spec.body_mass
+    jb = spec.body_pitch_inertia
+    vd = VehicleDef(spec=spec)
+    vd.bodies = [BodyDef("body", PITCHING, spec.body_mass, (jb, jb, jb), -L, 0.0),
+                 BodyDef("wheel1", LUMPED, mw, _lumped_inertia(mw), 0.0, 0.0),
+                 BodyDef("wheel2", LUMPED, mw, _lumped_inertia(mw), -2 * L, 0.0)]
+    for i, x in ((1, L), (2, -L)):
+        vd.springs.append(SpringDamper(
+            name=f"suspension {i}", body_a="body", point_a=(x, 0.0, 0.0), body_b=f"wheel{i}",
+            point_b=(0.0, 0.0, 0.0), stiffness=(0.0, spec.stiffness, 0.0),
+            damping=(0.0, spec.damping, 0.0)))
+        vd.contacts.append(ContactDef(f"wheel{i}", "vertical", 0.0 if i == 1 else -2 * L, 0.0, 0.0))
+    return vd
+
+
+def contact_points(c: ContactDef, *, centre_offset: float, rail_height: float, cant: float
+                   ) -> list[tuple[np.ndarray, tuple[float, float], int]]:
+    """Contacts of an axle: (point on the wheel body relative to its CG (3,), rail (y_r, z_r)
+    in the deck section, direction 1 = track normal n / 2 = in-plane lateral t)."""
+    rails = rail_geometry(centre_offset=centre_offset, lower_rail_height=rail_height,
+                          half_gauge=c.half_gauge, cant=cant)
+    if c.kind == "vertical":
+        return [(np.zeros(3), rails.centre, 1)]
+    la, rw = c.half_gauge, c.wheel_radius
+    return [(np.array([0.0, -rw, la]), rails.right, 1),
+            (np.array([0.0, -rw, -la]), rails.left, 1),
+            (np.array([0.0, -rw, 0.0]), rails.centre, 2)]
+
+
+# ------------------------------------------------------------------------------ bridge
+
+
+def element_matrices(fe, e: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Reduced (M_e, K_e, idx) of element ``e``: E^T R^T m R E (Eq. 16) on its reduced DOFs."""
+    sec = fe.bridge.section
+    L = fe.elem_length[e]
+    R = beam.rotation(fe.elem_psi[e])
+    idx, E = fe.element_map(e)
+    RE = R @ E
+    k = beam.local_stiffness(sec.E, sec.shear_modulus, sec.A, sec.Iy, sec.Iz, sec.J, L)
+    m = beam.local_mass(sec.mass_per_length, sec.polar_mass, L)
+    return RE.T @ m @ RE, RE.T @ k @ RE, idx
+
+
+def nodal_spring(fe, node: int) -> tuple[np.ndarray, np.ndarray]:
+    """(K_n, idx) of the pier springs at ``node`` on its reduced DOFs (zero when none)."""
+    idx = np.flatnonzero(fe.dof_node == node)
+    rows = np.arange(6 * node, 6 * node + 6)
+    Tn = fe.T[rows, :][:, idx].toarray()
+    kp = fe.bridge.supports.pier_horizontal_stiffness
+    ks = np.zeros((6, 6))  # horizontal springs k (e_X e_X^T + e_Z e_Z^T), as bridge_fe does
+    if kp is not None and np.any(np.isclose(fe.node_s[node], fe.bridge.support_s[1:-1])):
+        ks[0, 0] = ks[2, 2] = kp
+    return Tn.T @ ks @ Tn, idx
+
+
+__all__ = ["BodyDef", "ContactDef", "RailRows", "Track", "VehicleDef", "contact_points",
+           "element_matrices", "nodal_spring", "rot_y", "vehicle_def"]
