@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from conftest import SPAN, beam_constants, straight_bridge
 
+from validation.references import fryba_moving_force, natural_frequencies, sprung_mass_modal
 from vbi_exudyn import (
     Bridge,
     MovingForce,
@@ -22,7 +23,6 @@ from vbi_exudyn import (
     kmh,
     solve,
 )
-from validation.references import fryba_moving_force, natural_frequencies, sprung_mass_modal
 
 #: [-] the issue's bound: Newmark on Eq. (23) solved in the contact space is algebraically the
 #: same step as the dense literal form, so only round-off may separate them

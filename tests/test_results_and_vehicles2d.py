@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from conftest import SPAN, beam_constants, straight_bridge
 
+from validation.references import half_car_modal
 from vbi_exudyn import (
     HalfCar,
     OutputRequest,
@@ -17,7 +18,6 @@ from vbi_exudyn import (
     solve,
     table1_bridge,
 )
-from validation.references import half_car_modal
 
 #: [-] half car vs the modal reference, relative to each quantity's peak (as the sprung mass)
 HALF_CAR_TOLERANCE = 1e-2

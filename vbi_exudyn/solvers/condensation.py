@@ -141,7 +141,9 @@ class _ContactOperators:
         self.Ginv = np.linalg.inv(self.G_V[None] + GB) if len(valid) else np.zeros((nt, 0, 0))
         flat = lambda a: a.reshape(nt, K * MAX_CONTACTS, 12)[:, valid]  # noqa: E731
         self.elem = e
-        self.idx = np.repeat(idx, MAX_CONTACTS, axis=1)[:, valid]  # (nt, m, 12)
+        # global state indices: bridge DOFs follow the vehicles' n_V DOFs
+        self.gidx = cm.n_V + np.repeat(idx, MAX_CONTACTS, axis=1)[:, valid]  # (nt, m, 12)
+        self.gidx_ws = cm.n_V + idx  # (nt, K, 12)
         self.W0, self.W1, self.W2, self.Bb = flat(W0), flat(W1), flat(W2), flat(Bb)
         self.W0ws = W0  # (nt, K, 3, 12) for the bridge acceleration update
 
@@ -165,32 +167,44 @@ class CondensationSolver(Solver):
         h, beta, gamma, v = opt.dt, opt.beta, opt.gamma, cm.speed
         n_V, n_B, m = cm.n_V, cm.n_B, cm.n_lambda
         if n_B > DENSE_INVERSE_MAX_DOF:
-            raise ValueError(f"`bridge` has {n_B} DOFs: the condensation solver keeps S_B^-1 dense "
-                             f"and accepts at most {DENSE_INVERSE_MAX_DOF}; use fewer elements per span")
+            raise ValueError(f"`bridge` has {n_B} DOFs: the condensation solver keeps S_B^-1 "
+                             f"dense and accepts at most {DENSE_INVERSE_MAX_DOF}; use fewer "
+                             "elements per span")
+        # One state vector per kinematic quantity: [vehicles | bridge | dummy], the dummy DOF
+        # (always 0) absorbs the padding of element maps and the "off the bridge" element.
+        n = n_V + n_B + 1
+        bs = slice(n_V, n_V + n_B)
         # ---- constant operators (Eq. 11 blocks): S = M + gamma h C + beta h^2 K
         S_V = cm.M_V + gamma * h * cm.C_V + beta * h**2 * cm.K_V
         Sinv_V = _block_inverse(S_V, cm.vehicle_start)
-        A_Vc, A_Vk = Sinv_V @ cm.C_V, Sinv_V @ cm.K_V
-        b_V = Sinv_V @ cm.F_V
-        Y_V = Sinv_V @ cm.W_V  # (n_V, m)
+        Y_V = Sinv_V @ cm.W_V  # (n_V, m) accelerations of unit multipliers, constant
         G_V = cm.W_V.T @ Y_V  # (m, m) constant vehicle part of B^T S^-1 W
-        WVT = np.ascontiguousarray(cm.W_V.T)
+        WVT = np.zeros((m, n))  # W_V^T acting on the whole state
+        WVT[:, :n_V] = cm.W_V.T
         S_B = (fe.M + gamma * h * fe.C + beta * h**2 * fe.K).tocsc()
         lu = spla.splu(S_B)
-        Sinv = np.zeros((n_B + 1, n_B + 1))  # padded with the always-zero dummy DOF n_B
+        Sinv = np.zeros((n_B + 1, n_B + 1))  # padded with the dummy DOF
         Sinv[:n_B, :n_B] = lu.solve(np.eye(n_B))
         Sinv[:n_B, :n_B] = 0.5 * (Sinv[:n_B, :n_B] + Sinv[:n_B, :n_B].T)  # S_B is symmetric
+        # unconstrained accelerations a0 = b - A [v~; u~], A = S^-1 [C K] (block diagonal)
         dense_prop = n_B <= DENSE_PROPAGATION_MAX_DOF
+        b = np.zeros(n)
+        b[:n_V] = Sinv_V @ cm.F_V
         if dense_prop:
-            A_Bc = Sinv[:n_B, :n_B] @ fe.C.toarray()
-            A_Bk = Sinv[:n_B, :n_B] @ fe.K.toarray()
-        C_B, K_B = fe.C.tocsr(), fe.K.tocsr()
+            A = np.zeros((n, 2 * n))
+            A[:n_V, :n_V], A[:n_V, n:n + n_V] = Sinv_V @ cm.C_V, Sinv_V @ cm.K_V
+            A[bs, bs] = Sinv[:n_B, :n_B] @ fe.C.toarray()
+            A[bs, n + n_V:n + n_V + n_B] = Sinv[:n_B, :n_B] @ fe.K.toarray()
+        else:
+            A_V = np.hstack([Sinv_V @ cm.C_V, Sinv_V @ cm.K_V])
+            C_B, K_B = fe.C.tocsr(), fe.K.tocsr()
         has_loads = len(cm.load_offset) > 0
         ops = _ContactOperators(cm, Sinv, G_V, h=h, beta=beta, gamma=gamma)
-        proj = _Projector(cm) if opt.stabilization == "projection" else None
+        Q = _Projector(cm).Q if opt.stabilization == "projection" else None
         # ---- output
         points = self.output.points or default_points(sc.bridge)
         rec = BridgeRecorder(fe, points)
+        R_out = rec.R.toarray() if dense_prop else rec.R
         n_steps = int(np.ceil(sc.end_time / h - _STEP_ROUNDING))
         every = self.output.every
         n_out = n_steps // every + 1
@@ -200,19 +214,21 @@ class CondensationSolver(Solver):
         br_out = np.zeros((n_out, len(rec.points) + len(rec.envelope_s), rec.n_q))
         res_out = np.zeros(n_out)
         # ---- initial state
-        q_V, v_V, a_V, q_B, v_B, a_B, lam = initial_state(cm)
-        qB, vB, aB = (np.append(x, 0.0) for x in (q_B, v_B, a_B))
-        vals = rec.read(qB[:n_B])
+        q, vel, acc = np.zeros(n), np.zeros(n), np.zeros(n)
+        q[:n_V], vel[:n_V], acc[:n_V], q[bs], vel[bs], acc[bs], lam = initial_state(cm)
+        vals = rec.read(q[bs])
         env_min, env_max = vals.copy(), vals.copy()
-        t_out[0], qV_out[0], aV_out[0], lam_out[0], br_out[0] = 0.0, q_V, a_V, lam, vals
+        t_out[0], qV_out[0], aV_out[0], lam_out[0], br_out[0] = 0.0, q[:n_V], acc[:n_V], lam, vals
         max_g = max_gd = max_corr = 0.0
-        fB = np.zeros(n_B + 1)
-        a0B = np.zeros(n_B + 1)
-        lam_pad = np.zeros(len(cm.ws_axles) * MAX_CONTACTS)
-        valid = cm.valid
+        z = np.zeros(2 * n)  # [v~; u~] Newmark predictors
+        vp, qp = z[:n], z[n:]
         clock = _Progress(opt.progress, n_steps)
         hh_b, h_g = beta * h * h, gamma * h
         p_q, p_v = (0.5 - beta) * h * h, (1.0 - gamma) * h
+        two_v, v2 = 2.0 * v, v * v
+        lam_pad = np.zeros(len(cm.ws_axles) * MAX_CONTACTS)
+        valid = cm.valid
+        n_vals = vals.size
         j_out = 1
         for step in range(1, n_steps + 1):
             if step >= ops.j1:
@@ -220,56 +236,61 @@ class CondensationSolver(Solver):
             j = step - ops.j0
             t1 = step * h
             # Newmark predictors
-            qpV = q_V + h * v_V + p_q * a_V
-            vpV = v_V + p_v * a_V
-            qpB = qB + h * vB + p_q * aB
-            vpB = vB + p_v * aB
+            np.multiply(acc, p_v, out=vp)
+            vp += vel
+            np.multiply(acc, p_q, out=qp)
+            qp += q
+            qp += h * vel
             # unconstrained accelerations a0 = S^-1 (F - C v~ - K u~)
-            a0V = b_V - A_Vc @ vpV - A_Vk @ qpV
-            if has_loads:
-                fB = cm.bridge_load(t1)
             if dense_prop:
-                a0B[:n_B] = A_Bc @ vpB[:n_B] + A_Bk @ qpB[:n_B]
-                a0B[:n_B] *= -1.0
+                a0 = b - A @ z
                 if has_loads:
-                    a0B[:n_B] += Sinv[:n_B, :n_B] @ fB[:n_B]
+                    a0[bs] += Sinv[:n_B, :n_B] @ cm.bridge_load(t1)[:n_B]
             else:
-                a0B[:n_B] = lu.solve(fB[:n_B] - C_B @ vpB[:n_B] - K_B @ qpB[:n_B])
+                a0 = b - np.concatenate([A_V @ np.concatenate([vp[:n_V], qp[:n_V]]),
+                                         np.zeros(n_B + 1)])
+                fB = cm.bridge_load(t1)[:n_B] if has_loads else 0.0
+                a0[bs] = lu.solve(fB - C_B @ vp[bs] - K_B @ qp[bs])
             # contact space: (B^T S^-1 W) lambda = c - B^T a0  (module docstring)
-            idx = ops.idx[j]
-            c = (2 * v * np.einsum("mj,mj->m", ops.W1[j], vpB[idx])
-                 + v * v * np.einsum("mj,mj->m", ops.W2[j], qpB[idx]))
-            rhs = c - WVT @ a0V + np.einsum("mj,mj->m", ops.Bb[j], a0B[idx])
+            gidx = ops.gidx[j]
+            rhs = (two_v * np.einsum("mj,mj->m", ops.W1[j], vp[gidx])
+                   + v2 * np.einsum("mj,mj->m", ops.W2[j], qp[gidx])
+                   + np.einsum("mj,mj->m", ops.Bb[j], a0[gidx]) - WVT @ a0)
             lam = ops.Ginv[j] @ rhs
-            # accelerations and Newmark update
-            a_V = a0V + Y_V @ lam
+            # accelerations a = a0 + S^-1 W lambda, W = [W_V; -W_B]
+            acc = a0
+            acc[:n_V] += Y_V @ lam
             lam_pad[valid] = lam
             fW = np.einsum("kcj,kc->kj", ops.W0ws[j], lam_pad.reshape(-1, MAX_CONTACTS))
-            aB = a0B - np.einsum("knj,kj->n", ops.cols[ops.elem[j]], fW)
-            q_V = qpV + hh_b * a_V
-            v_V = vpV + h_g * a_V
-            qB = qpB + hh_b * aB
-            vB = vpB + h_g * aB
+            if dense_prop:
+                acc[n_V:] -= np.einsum("knj,kj->n", ops.cols[ops.elem[j]], fW)
+            else:
+                wl = np.bincount(ops.gidx_ws[j].ravel(), weights=fW.ravel(), minlength=n)
+                acc[bs] -= lu.solve(wl[bs])
+            acc[-1] = 0.0
+            q = qp + hh_b * acc
+            vel = vp + h_g * acc
             # drift of the position- and velocity-level conditions (Eqs. A.1, A.3)
             W0 = ops.W0[j]
-            g = WVT @ q_V - np.einsum("mj,mj->m", W0, qB[idx])
-            gd = (WVT @ v_V - np.einsum("mj,mj->m", W0, vB[idx])
-                  - v * np.einsum("mj,mj->m", ops.W1[j], qB[idx]))
-            if proj is not None:
-                max_corr = max(max_corr, float(np.abs(g).max()) if m else 0.0)
-                q_V -= proj.Q @ g
-                v_V -= proj.Q @ gd
+            g = WVT @ q - np.einsum("mj,mj->m", W0, q[gidx])
+            gd = (WVT @ vel - np.einsum("mj,mj->m", W0, vel[gidx])
+                  - v * np.einsum("mj,mj->m", ops.W1[j], q[gidx]))
+            if Q is not None:
+                if m:
+                    max_corr = max(max_corr, float(np.abs(g).max()))
+                q[:n_V] -= Q @ g
+                vel[:n_V] -= Q @ gd
+                gmax = 0.0
             else:
                 gmax = float(np.abs(g).max()) if m else 0.0
                 max_g = max(max_g, gmax)
                 max_gd = max(max_gd, float(np.abs(gd).max()) if m else 0.0)
-            vals = rec.read(qB[:n_B])
+            vals = (R_out @ q[bs]).reshape(n_vals // 3, 3)
             np.minimum(env_min, vals, out=env_min)
             np.maximum(env_max, vals, out=env_max)
             if step % every == 0:
-                t_out[j_out], qV_out[j_out], aV_out[j_out] = t1, q_V, a_V
-                lam_out[j_out], br_out[j_out] = lam, vals
-                res_out[j_out] = 0.0 if proj is not None else gmax
+                t_out[j_out], qV_out[j_out], aV_out[j_out] = t1, q[:n_V], acc[:n_V]
+                lam_out[j_out], br_out[j_out], res_out[j_out] = lam, vals, gmax
                 j_out += 1
             clock.tick(step)
         stats = RunStats(solver=self.name, steps=n_steps, dt=h, wall_time=0.0,
