@@ -93,3 +93,14 @@ def test_half_car_matches_independent_modal_solution(section):
     assert rel(res.vehicle_acceleration[:, 0], ref["body_acceleration"]) < HALF_CAR_TOLERANCE
     normal = 2 * res.contact_forces[:, :, 0]  # single contact: half reported per side
     assert rel(normal, ref["contact_force"]) < HALF_CAR_TOLERANCE
+
+
+def test_speed_parameter_and_dimensionless_accelerations(short_run):
+    r = short_run
+    f1 = r.bridge_frequencies[0]
+    sc = r.scenario
+    assert r.speed_parameter() == pytest.approx(np.pi * sc.speed / (2 * np.pi * f1 * 30.0))
+    d = r.dimensionless_carbody_acceleration()
+    np.testing.assert_allclose(d[..., 0], r.carbody_acceleration[..., 0] / sc.g)
+    np.testing.assert_allclose(d[..., 1] * (-(sc.speed**2) / sc.track_radius),
+                               r.carbody_acceleration[..., 1])

@@ -85,6 +85,29 @@ class Result:
     static_contact_forces: np.ndarray
     stats: RunStats
     constraint_residual: np.ndarray = field(default_factory=lambda: np.zeros(0))  #: (n_t,) [m]
+    #: [Hz] the bridge's first natural frequencies (FE eigen-analysis), for Eq. (30)
+    bridge_frequencies: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    # ------------------------------------------------------------- dimensionless
+    def speed_parameter(self, omega: float | None = None) -> float:
+        """Eq. (30): S = pi v / (omega L) with L the first span and omega [rad/s] the bridge's
+        first natural circular frequency unless given."""
+        if omega is None:
+            if not len(self.bridge_frequencies):
+                raise ValueError("`omega` = None: this result holds no bridge frequencies; give omega")
+            omega = 2.0 * np.pi * float(self.bridge_frequencies[0])
+        return float(indices.speed_parameter(self.scenario.speed, omega,
+                                             self.scenario.bridge.spans[0]))
+
+    def dimensionless_carbody_acceleration(self) -> np.ndarray:
+        """(n_t, n_v, 2): car-body vertical acceleration over g and lateral over the
+        pseudo-static radial acceleration -v^2/R (Sec. 4, Fig. 12); lateral is nan when straight."""
+        sc = self.scenario
+        out = self.carbody_acceleration.copy()
+        out[..., 0] /= sc.g
+        radius = sc.track_radius
+        out[..., 1] = out[..., 1] / (-(sc.speed**2) / radius) if np.isfinite(radius) else np.nan
+        return out
 
     # ------------------------------------------------------------------ bridge
     def bridge_displacement(self, s: float | None = None, quantity: str = "vertical") -> np.ndarray:

@@ -12,6 +12,9 @@ import scipy.sparse as sp
 
 from vbi_exudyn.results import BRIDGE_QUANTITIES, Result, RunStats
 
+#: [-] bridge natural frequencies stored with every result (speed parameter, reports)
+FREQUENCIES_REPORTED = 6
+
 
 def default_points(bridge) -> tuple[float, ...]:
     """[m] arc positions of every midspan."""
@@ -134,4 +137,5 @@ def build_result(model, recorder: BridgeRecorder, *, solver: str, t, q_V, a_V, l
         axle_vehicle=np.array([a.vehicle for a in model.axles]),
         axle_offset=np.array([a.offset for a in model.axles]),
         contact_forces=forces, static_contact_forces=static, stats=stats,
-        constraint_residual=residual)
+        constraint_residual=residual,
+        bridge_frequencies=model.fe.eigen(FREQUENCIES_REPORTED).frequencies_hz)
