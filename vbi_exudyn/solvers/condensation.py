@@ -146,6 +146,8 @@ class _ContactOperators:
         self.gidx_ws = cm.n_V + idx  # (nt, K, 12)
         self.W0, self.W1, self.W2, self.Bb = flat(W0), flat(W1), flat(W2), flat(Bb)
         self.W0ws = W0  # (nt, K, 3, 12) for the bridge acceleration update
+        # rows acting on [v~, u~, a0] at the contact DOFs: c - B_B^T a0 (module docstring)
+        self.R3 = np.stack([2 * cm.speed * self.W1, cm.speed**2 * self.W2, self.Bb], axis=1)
 
 
 #: [-] most steps whose contact operators are computed ahead in one block
@@ -213,52 +215,46 @@ class CondensationSolver(Solver):
         lam_out = np.zeros((n_out, m))
         br_out = np.zeros((n_out, len(rec.points) + len(rec.envelope_s), rec.n_q))
         res_out = np.zeros(n_out)
-        # ---- initial state
-        q, vel, acc = np.zeros(n), np.zeros(n), np.zeros(n)
-        q[:n_V], vel[:n_V], acc[:n_V], q[bs], vel[bs], acc[bs], lam = initial_state(cm)
-        vals = rec.read(q[bs])
+        # ---- initial state: X = [q; q'; q''] (3, n)
+        X = np.zeros((3, n))
+        (X[0, :n_V], X[1, :n_V], X[2, :n_V], X[0, bs], X[1, bs], X[2, bs],
+         lam) = initial_state(cm)
+        vals = rec.read(X[0, bs])
         env_min, env_max = vals.copy(), vals.copy()
-        t_out[0], qV_out[0], aV_out[0], lam_out[0], br_out[0] = 0.0, q[:n_V], acc[:n_V], lam, vals
+        t_out[0], qV_out[0], aV_out[0], lam_out[0], br_out[0] = 0.0, X[0, :n_V], X[2, :n_V], lam, vals
         max_g = max_gd = max_corr = 0.0
-        z = np.zeros(2 * n)  # [v~; u~] Newmark predictors
-        vp, qp = z[:n], z[n:]
+        # Newmark as matrices on X: [v~; u~] = P X and [u; u'] = [u~; v~] + c a
+        P = np.array([[0.0, 1.0, (1.0 - gamma) * h], [1.0, h, (0.5 - beta) * h * h]])
+        c_upd = np.array([[beta * h * h], [gamma * h]])
+        Z = np.zeros((3, n))  # [v~; u~; a0], gathered together at the contacts
         clock = _Progress(opt.progress, n_steps)
-        hh_b, h_g = beta * h * h, gamma * h
-        p_q, p_v = (0.5 - beta) * h * h, (1.0 - gamma) * h
-        two_v, v2 = 2.0 * v, v * v
         lam_pad = np.zeros(len(cm.ws_axles) * MAX_CONTACTS)
         valid = cm.valid
-        n_vals = vals.size
+        n_rows = vals.shape[0]
         j_out = 1
         for step in range(1, n_steps + 1):
             if step >= ops.j1:
                 ops.prepare(step, n_steps)
             j = step - ops.j0
             t1 = step * h
-            # Newmark predictors
-            np.multiply(acc, p_v, out=vp)
-            vp += vel
-            np.multiply(acc, p_q, out=qp)
-            qp += q
-            qp += h * vel
+            np.dot(P, X, out=Z[:2])  # Newmark predictors v~, u~
             # unconstrained accelerations a0 = S^-1 (F - C v~ - K u~)
             if dense_prop:
-                a0 = b - A @ z
+                np.subtract(b, A @ Z[:2].ravel(), out=Z[2])
                 if has_loads:
-                    a0[bs] += Sinv[:n_B, :n_B] @ cm.bridge_load(t1)[:n_B]
+                    Z[2, bs] += Sinv[:n_B, :n_B] @ cm.bridge_load(t1)[:n_B]
             else:
-                a0 = b - np.concatenate([A_V @ np.concatenate([vp[:n_V], qp[:n_V]]),
-                                         np.zeros(n_B + 1)])
+                Z[2, :n_V] = b[:n_V] - A_V @ Z[:2, :n_V].ravel()
                 fB = cm.bridge_load(t1)[:n_B] if has_loads else 0.0
-                a0[bs] = lu.solve(fB - C_B @ vp[bs] - K_B @ qp[bs])
-            # contact space: (B^T S^-1 W) lambda = c - B^T a0  (module docstring)
+                Z[2, bs] = lu.solve(fB - C_B @ Z[0, bs] - K_B @ Z[1, bs])
+            a0 = Z[2]
+            # contact space: (B^T S^-1 W) lambda = c - B^T a0 (module docstring), with
+            # c - B_B^T a0_B = [2 v W_B', v^2 W_B'', B_B] . [v~, u~, a0] at the contact DOFs
             gidx = ops.gidx[j]
-            rhs = (two_v * np.einsum("mj,mj->m", ops.W1[j], vp[gidx])
-                   + v2 * np.einsum("mj,mj->m", ops.W2[j], qp[gidx])
-                   + np.einsum("mj,mj->m", ops.Bb[j], a0[gidx]) - WVT @ a0)
+            rhs = np.einsum("smj,smj->m", ops.R3[j], Z[:, gidx]) - WVT @ a0
             lam = ops.Ginv[j] @ rhs
             # accelerations a = a0 + S^-1 W lambda, W = [W_V; -W_B]
-            acc = a0
+            acc = a0.copy()
             acc[:n_V] += Y_V @ lam
             lam_pad[valid] = lam
             fW = np.einsum("kcj,kc->kj", ops.W0ws[j], lam_pad.reshape(-1, MAX_CONTACTS))
@@ -268,28 +264,26 @@ class CondensationSolver(Solver):
                 wl = np.bincount(ops.gidx_ws[j].ravel(), weights=fW.ravel(), minlength=n)
                 acc[bs] -= lu.solve(wl[bs])
             acc[-1] = 0.0
-            q = qp + hh_b * acc
-            vel = vp + h_g * acc
-            # drift of the position- and velocity-level conditions (Eqs. A.1, A.3)
-            W0 = ops.W0[j]
-            g = WVT @ q - np.einsum("mj,mj->m", W0, q[gidx])
-            gd = (WVT @ vel - np.einsum("mj,mj->m", W0, vel[gidx])
-                  - v * np.einsum("mj,mj->m", ops.W1[j], q[gidx]))
+            X[:2] = Z[1::-1] + c_upd * acc  # u = u~ + beta h^2 a, u' = v~ + gamma h a
+            X[2] = acc
+            # drift of the position- and velocity-level conditions (Eqs. A.1, A.3):
+            # g = W_V^T q_V - W_B q_B,  g' = W_V^T q_V' - W_B q_B' - v W_B' q_B
+            GG = (WVT @ X[:2].T).T - np.einsum("mj,smj->sm", ops.W0[j], X[:2, gidx])
+            GG[1] -= v * np.einsum("mj,mj->m", ops.W1[j], X[0, gidx])
             if Q is not None:
                 if m:
-                    max_corr = max(max_corr, float(np.abs(g).max()))
-                q[:n_V] -= Q @ g
-                vel[:n_V] -= Q @ gd
+                    max_corr = max(max_corr, float(np.abs(GG[0]).max()))
+                X[:2, :n_V] -= GG @ Q.T
                 gmax = 0.0
             else:
-                gmax = float(np.abs(g).max()) if m else 0.0
+                gmax = float(np.abs(GG[0]).max()) if m else 0.0
                 max_g = max(max_g, gmax)
-                max_gd = max(max_gd, float(np.abs(gd).max()) if m else 0.0)
-            vals = (R_out @ q[bs]).reshape(n_vals // 3, 3)
+                max_gd = max(max_gd, float(np.abs(GG[1]).max()) if m else 0.0)
+            vals = (R_out @ X[0, bs]).reshape(n_rows, 3)
             np.minimum(env_min, vals, out=env_min)
             np.maximum(env_max, vals, out=env_max)
             if step % every == 0:
-                t_out[j_out], qV_out[j_out], aV_out[j_out] = t1, q[:n_V], acc[:n_V]
+                t_out[j_out], qV_out[j_out], aV_out[j_out] = t1, X[0, :n_V], acc[:n_V]
                 lam_out[j_out], br_out[j_out], res_out[j_out] = lam, vals, gmax
                 j_out += 1
             clock.tick(step)
