@@ -33,8 +33,14 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import subprocess
 import sys
 import time
+from pathlib import Path
+
+#: the checkout this script lives in; benchmarked instead of whatever ``vbi_exudyn`` the
+#: environment's (editable) install points at
+REPO = Path(__file__).resolve().parents[1]
 
 #: [steps/s] target of case (a), main job (performance issue)
 TARGET_MAIN = 20_000.0
@@ -79,6 +85,19 @@ def _blas_line(np) -> str:
         return f"unavailable ({exc})"
 
 
+def _revision() -> str:
+    """Commit of the checkout, "+dirty" if ``vbi_exudyn/`` differs from it (read-only git)."""
+    git = ["git", "--no-optional-locks", "-C", str(REPO)]
+    try:
+        head = subprocess.run([*git, "rev-parse", "--short", "HEAD"], capture_output=True,
+                              text=True, check=True, timeout=10).stdout.strip()
+        dirty = subprocess.run([*git, "diff", "--quiet", "HEAD", "--", "vbi_exudyn"],
+                               capture_output=True, timeout=10).returncode != 0
+        return head + ("+dirty" if dirty else "")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
 def _differential(run_short, run_long):
     """(integration steps/s, long result): rate from the difference of two runs."""
     short = run_short()
@@ -99,9 +118,11 @@ def main() -> int:
         for var in _THREAD_VARS:
             os.environ[var] = str(args.threads)
 
+    sys.path.insert(0, str(REPO))
     import numpy as np
     import scipy
 
+    import vbi_exudyn
     from vbi_exudyn import (
         Bridge,
         Scenario,
@@ -115,6 +136,7 @@ def main() -> int:
         table1_section,
     )
 
+    print(f"vbi_exudyn from {Path(vbi_exudyn.__file__).parent} (revision {_revision()})")
     print(f"python {platform.python_version()}  numpy {np.__version__}  scipy {scipy.__version__}")
     print(f"BLAS: {_blas_line(np)}")
     threads = {v: os.environ.get(v, "unset") for v in _THREAD_VARS}
