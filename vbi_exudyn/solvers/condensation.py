@@ -7,9 +7,10 @@ Newmark predictors u~, v~ and u = u~ + beta h^2 a, u' = v~ + gamma h a, the step
 
     S a - W lambda = F - C v~ - K u~ ,          S = M + gamma h C + beta h^2 K     (constant)
     B^T a          = c ,                        B^T = W^T + 2 v gamma h W'^T + v^2 beta h^2 W''^T
-    c = -(2 v W'^T v~ + v^2 W''^T u~ + v^2 r'')                                      (Eq. A.9)
+    c = -(2 v W'^T v~ + v^2 W''^T u~ + v^2 r_c'')                                    (Eq. A.9)
 
-(with W' = [0; -W_B'] this is c = 2 v W_B' . v~_B + v^2 W_B'' . u~_B - v^2 r'' in bridge rows)
+(with W' = [0; -W_B'] and the paper's r_c = -r for a rail profile r, this is
+c = 2 v W_B' . v~_B + v^2 W_B'' . u~_B + v^2 r'' in bridge rows)
 
 so a = a0 + S^-1 W lambda with a0 = S^-1 (F - C v~ - K u~) and
 (B^T S^-1 W) lambda = c - B^T a0.  This module solves exactly that, without ever forming an
@@ -56,6 +57,13 @@ def initial_state(cm: CoupledModel):
     n_V, n_B = cm.n_V, cm.n_B
     q_V, v_V = cm.q0_V.copy(), np.zeros(n_V)
     q_B, v_B = np.zeros(n_B), np.zeros(n_B)
+    if cm.profiles is not None and cm.n_lambda:
+        # rails with irregularities: the wheelsets start on them (g = 0, g' = 0), the rest of
+        # the vehicle in its smooth-track equilibrium (a small initial transient follows)
+        r, rd, _ = cm.excitation(0.0)
+        Q = _Projector(cm).Q
+        q_V -= Q @ (cm.W_V.T @ q_V - r)
+        v_V -= Q @ (cm.W_V.T @ v_V - rd)
     a_V, a_B, lam = constrained_accelerations(cm, 0.0, q_V, v_V, q_B, v_B)
     return q_V, v_V, a_V, q_B, v_B, a_B, lam
 
@@ -74,7 +82,7 @@ def constrained_accelerations(cm: CoupledModel, t, q_V, v_V, q_B, v_B):
     v = cm.speed
     h_V = cm.F_V - cm.C_V @ v_V - cm.K_V @ q_V
     h_B = cm.bridge_load(t)[:n_B] - fe.C @ v_B - fe.K @ q_B
-    c = 2 * v * (W1 @ v_B) + v**2 * (W2 @ q_B)
+    c = 2 * v * (W1 @ v_B) + v**2 * (W2 @ q_B) + cm.excitation(t)[2]
     n = cm.n_V + n_B + m
     A = sp.bmat([[sp.csr_matrix(cm.M_V) if cm.n_V else None, None,
                   -sp.csr_matrix(cm.W_V) if m else None],
@@ -148,6 +156,7 @@ class _ContactOperators:
         self.W0ws = W0  # (nt, K, 3, 12) for the bridge acceleration update
         # rows acting on [v~, u~, a0] at the contact DOFs: c - B_B^T a0 (module docstring)
         self.R3 = np.stack([2 * cm.speed * self.W1, cm.speed**2 * self.W2, self.Bb], axis=1)
+        self.exc = cm.excitation(t)  # (3, nt, m) rail profile r and its time derivatives
 
 
 #: [-] most steps whose contact operators are computed ahead in one block
@@ -251,7 +260,7 @@ class CondensationSolver(Solver):
             # contact space: (B^T S^-1 W) lambda = c - B^T a0 (module docstring), with
             # c - B_B^T a0_B = [2 v W_B', v^2 W_B'', B_B] . [v~, u~, a0] at the contact DOFs
             gidx = ops.gidx[j]
-            rhs = np.einsum("smj,smj->m", ops.R3[j], Z[:, gidx]) - WVT @ a0
+            rhs = np.einsum("smj,smj->m", ops.R3[j], Z[:, gidx]) - WVT @ a0 + ops.exc[2, j]
             lam = ops.Ginv[j] @ rhs
             # accelerations a = a0 + S^-1 W lambda, W = [W_V; -W_B]
             acc = a0.copy()
@@ -270,6 +279,7 @@ class CondensationSolver(Solver):
             # g = W_V^T q_V - W_B q_B,  g' = W_V^T q_V' - W_B q_B' - v W_B' q_B
             GG = (WVT @ X[:2].T).T - np.einsum("mj,smj->sm", ops.W0[j], X[:2, gidx])
             GG[1] -= v * np.einsum("mj,mj->m", ops.W1[j], X[0, gidx])
+            GG -= ops.exc[:2, j]
             if Q is not None:
                 if m:
                     max_corr = max(max_corr, float(np.abs(GG[0]).max()))

@@ -75,6 +75,14 @@ class CoupledModel:
         self._assemble_vehicles()
         self._assemble_axles(train.front_offsets)
         self._assemble_bridge_maps()
+        self.profiles = scenario.profiles
+        # which profile drives each multiplier: 0 = elevation (normal contacts), 1 = alignment
+        kinds = []
+        for a in self.ws_axles:
+            kinds.extend([0, 0, 1] if a.kind == KIND_3D else [0])
+        self.contact_profile = np.array(kinds, dtype=int)
+        self.contact_wheelset = np.array([k for k, a in enumerate(self.ws_axles)
+                                          for _ in range(a.lam.stop - a.lam.start)], dtype=int)
 
     # ----------------------------------------------------------- vehicles
     def _assemble_vehicles(self) -> None:
@@ -220,6 +228,22 @@ class CoupledModel:
         """(..., K) [m] arc positions of the constrained wheelsets at time(s) ``t``."""
         s_front = self.scenario.front_start + self.speed * np.asarray(t, dtype=float)
         return s_front[..., None] + self.ws_offset
+
+    def excitation(self, t: float | np.ndarray) -> np.ndarray:
+        """(3, ..., m) rail-profile displacement at each contact and its 1st and 2nd TIME
+        derivatives [m, m/s, m/s^2] (d/dt = v d/ds): the contact condition is
+        wheel = rail + profile (Sec. 2.4, Eq. A.1)."""
+        t = np.asarray(t, dtype=float)
+        out = np.zeros((3,) + t.shape + (self.n_lambda,))
+        if self.profiles is None or self.n_lambda == 0:
+            return out
+        s = self.wheelset_positions(t)[..., self.contact_wheelset]
+        for kind, prof in ((0, self.profiles.vertical), (1, self.profiles.alignment)):
+            sel = self.contact_profile == kind
+            if sel.any() and np.any(prof.amplitude):
+                for d in range(3):
+                    out[d][..., sel] = prof(s[..., sel], d) * self.speed**d
+        return out
 
     def load_positions(self, t: float | np.ndarray) -> np.ndarray:
         """(..., P) [m] arc positions of the prescribed loads."""

@@ -16,7 +16,7 @@ import numpy as np
 
 from vbi_exudyn.results import RunStats
 from vbi_exudyn.solvers.base import Solver, register_solver
-from vbi_exudyn.solvers.condensation import _STEP_ROUNDING
+from vbi_exudyn.solvers.condensation import _STEP_ROUNDING, initial_state
 from vbi_exudyn.solvers.coupled import MAX_CONTACTS, CoupledModel
 from vbi_exudyn.solvers.recording import BridgeRecorder, build_result, default_points
 
@@ -70,26 +70,30 @@ class DenseReferenceSolver(Solver):
         def F(t):
             return np.concatenate([cm.F_V, cm.bridge_load(t)[:n_B]])
 
-        def starred(t):  # Eq. (24)
+        def rc(t):  # the paper's r_c = -(rail profile) and its TIME derivatives (Eq. A.1)
+            return -cm.excitation(t)
+
+        def starred(t):  # Eq. (24); v^2 r_c'' is the second time derivative of r_c
             W, W1, W2 = dense_direction_matrices(cm, t)
             Ginv = np.linalg.inv(W.T @ Minv @ W)
             WG = W @ Ginv
             P = E - WG @ W.T @ Minv
-            return (P @ C + 2 * v * WG @ W1.T, P @ K + v * v * WG @ W2.T, P @ F(t),
-                    W, W1, W2, Ginv)
+            return (P @ C + 2 * v * WG @ W1.T, P @ K + v * v * WG @ W2.T,
+                    P @ F(t) - WG @ rc(t)[2], W, W1, W2, Ginv)
 
         def multipliers(t, u, ud, Ws):  # Eq. (22)
             W, W1, W2, Ginv = Ws
             hvec = F(t) - C @ ud - K @ u
-            wdd = 2 * v * W1.T @ ud + v * v * W2.T @ u
+            wdd = 2 * v * W1.T @ ud + v * v * W2.T @ u + rc(t)[2]
             return -Ginv @ (W.T @ Minv @ hvec + wdd)
 
         points = self.output.points or default_points(sc.bridge)
         rec = BridgeRecorder(fe, points)
         n_steps = int(np.ceil(sc.end_time / h - _STEP_ROUNDING))
         every = self.output.every
-        u = np.concatenate([cm.q0_V, np.zeros(n_B)])
-        ud = np.zeros(n)
+        q0, v0, *_ = initial_state(cm)  # the same initial state as the condensation solver
+        u = np.concatenate([q0, np.zeros(n_B)])
+        ud = np.concatenate([v0, np.zeros(n_B)])
         Cs, Ks, Fs, *Ws = starred(0.0)
         a = np.linalg.solve(M, Fs - Cs @ ud - Ks @ u)
         lam = multipliers(0.0, u, ud, Ws)
@@ -107,8 +111,9 @@ class DenseReferenceSolver(Solver):
             ud = vp + gamma * h * a
             lam = multipliers(t1, u, ud, Ws)
             W, W1 = Ws[0], Ws[1]
-            g = W.T @ u
-            gd = W.T @ ud + v * W1.T @ u
+            r = rc(t1)
+            g = W.T @ u + r[0]
+            gd = W.T @ ud + v * W1.T @ u + r[1]
             max_g = max(max_g, float(np.max(np.abs(g))))
             max_gd = max(max_gd, float(np.max(np.abs(gd))))
             vals = rec.read(u[n_V:])

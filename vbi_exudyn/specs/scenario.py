@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 
 from vbi_exudyn.specs._validate import Problems
+from vbi_exudyn.specs.excitation import Irregularities, TrackProfiles
 from vbi_exudyn.specs.train import Train, as_train
 from vbi_exudyn.units import STANDARD_GRAVITY
 
@@ -58,6 +59,8 @@ class Scenario:
     gravity: bool = True  #: [-] vehicle weight on/off
     g: float = STANDARD_GRAVITY  #: [m/s^2]
     name: str = ""  #: [-] label
+    #: [-] rail irregularities (Sec. 2.4), sampled once from their seed; None = smooth rails
+    irregularities: Irregularities | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "train", as_train(self.train))
@@ -68,6 +71,8 @@ class Scenario:
             p.positive("duration", self.duration)
         p.non_negative("tail", self.tail)
         p.positive("g", self.g)
+        if self.irregularities is not None and not isinstance(self.irregularities, Irregularities):
+            p.add("irregularities", self.irregularities, "give an Irregularities spec or None")
         if not isinstance(self.train, Train):
             p.add("train", self.train, "give a Train or a vehicle spec")
         cant = self.bridge.cant
@@ -83,6 +88,11 @@ class Scenario:
                 p.add(f"train.vehicles[{i}].half_gauge", la, f"must match the track's half rail "
                       f"spacing (e2 - e1)/2 = {gauge_half:.4f} m within {GAUGE_MISMATCH_TOLERANCE} m")
         p.raise_if_any()
+
+    @property
+    def profiles(self) -> TrackProfiles | None:
+        """The sampled rail profiles (the same for every formulation), or None."""
+        return None if self.irregularities is None else self.irregularities.sample()
 
     @property
     def track_radius(self) -> float:
