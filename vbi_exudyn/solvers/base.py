@@ -95,6 +95,15 @@ class Solver(ABC):
 
     def run(self):
         """Integrate the scenario and return its :class:`~vbi_exudyn.results.Result`."""
+        p = Problems("solve")
+        length = self.scenario.bridge.length
+        for i, s in enumerate(self.output.points or ()):
+            if s > length:
+                p.add(f"output.points[{i}]", s, f"must lie on the deck, 0 <= s <= {length:g} m")
+        if self.options.dt > self.scenario.end_time:
+            p.add("options.dt", self.options.dt, f"exceeds the run's duration "
+                  f"{self.scenario.end_time:g} s; take a step of at most a fraction of it")
+        p.raise_if_any()
         start = time.perf_counter()
         result = self._integrate()
         result.stats.wall_time = time.perf_counter() - start

@@ -57,7 +57,11 @@ class Problems:
 
     def all_positive(self, field: str, values: Iterable[float]) -> None:
         """Require a non-empty sequence of finite numbers > 0."""
-        vals = tuple(values)
+        try:
+            vals = tuple(values)
+        except TypeError:
+            self.add(field, values, "must be a sequence of numbers > 0")
+            return
         if not vals:
             self.add(field, vals, "must hold at least one value")
         for i, v in enumerate(vals):
@@ -71,7 +75,18 @@ class Problems:
             raise ValueError("\n  ".join([head, *self.items]))
 
 
+def as_float_tuple(values: object) -> tuple | object:
+    """``values`` as a tuple of floats, or unchanged when that is impossible (then the spec's
+    own check reports the field with the value the user gave)."""
+    try:
+        return tuple(float(v) for v in values)  # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        return values
+
+
 def _finite(value: object) -> bool:
+    if isinstance(value, bool):  # True/False are ints in Python, never a physical quantity
+        return False
     try:
         return math.isfinite(float(value))  # type: ignore[arg-type]
     except (TypeError, ValueError):

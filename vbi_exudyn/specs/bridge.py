@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from vbi_exudyn.specs._validate import Problems
+from vbi_exudyn.specs._validate import Problems, as_float_tuple
 from vbi_exudyn.specs.section import Section, table1_section
 
 #: [rad] largest cant angle accepted: 180 mm of cant (the usual maximum on high-speed lines) on a
@@ -57,7 +57,7 @@ class RayleighDamping:
     def __post_init__(self) -> None:
         object.__setattr__(self, "modes", tuple(self.modes))
         p = Problems("RayleighDamping")
-        if not (0.0 <= self.ratio < 1.0):  # 0 = undamped (closed-form checks need it)
+        if not _is_number(self.ratio) or not (0.0 <= self.ratio < 1.0):  # 0 = undamped
             p.add("ratio", self.ratio, "must satisfy 0 <= ratio < 1 (an under-damped mode)")
         ok = (len(self.modes) == 2
               and all(isinstance(k, int) and not isinstance(k, bool) and k >= 1
@@ -88,6 +88,9 @@ class TrackPosition:
         p.finite("h", self.h)
         if not p.items and not self.e2 > self.e1:
             p.add("e2", self.e2, f"must exceed e1 = {self.e1!r} (e2 is the farther rail)")
+        elif not p.items and self.e2 - self.e1 > MAX_PLAUSIBLE_GAUGE:
+            p.add("e2", self.e2, f"rail spacing e2 - e1 = {self.e2 - self.e1:g} m exceeds "
+                  f"{MAX_PLAUSIBLE_GAUGE} m; e1 and e2 are the two rails of ONE track")
         if self.side not in TRACK_SIDES:
             p.add("side", self.side, f"must be one of {TRACK_SIDES}")
         p.raise_if_any()
@@ -137,12 +140,12 @@ class Bridge:
     cant: float | str = 0.0  #: [rad] cant angle, or "balanced" (Eq. 32)
 
     def __post_init__(self) -> None:
-        try:
-            object.__setattr__(self, "spans", tuple(float(s) for s in self.spans))
-        except (TypeError, ValueError):
-            pass  # reported below
+        object.__setattr__(self, "spans", as_float_tuple(self.spans))
         p = Problems("Bridge")
-        p.all_positive("spans", self.spans if isinstance(self.spans, tuple) else ())
+        if isinstance(self.spans, tuple):
+            p.all_positive("spans", self.spans)
+        else:
+            p.add("spans", self.spans, "must be a sequence of span lengths > 0 [m], e.g. (30.0,)")
         if not isinstance(self.section, Section):
             p.add("section", self.section, "must be a `Section`")
         for name, cls in (("supports", Supports), ("damping", RayleighDamping),
@@ -171,6 +174,14 @@ class Bridge:
     def is_curved(self) -> bool:
         """True when the deck is curved in plan (finite radius)."""
         return math.isfinite(self.radius)
+
+
+def _is_number(x: object) -> bool:
+    return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
+
+
+#: [m] widest plausible rail spacing e2 - e1 (broad gauge 1.676 m plus rail-head width)
+MAX_PLAUSIBLE_GAUGE = 2.0
 
 
 def _check_radius(p: Problems, radius: float, spans: object) -> None:

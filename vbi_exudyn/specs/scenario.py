@@ -63,6 +63,10 @@ class Scenario:
     irregularities: Irregularities | None = None
 
     def __post_init__(self) -> None:
+        from vbi_exudyn.specs.bridge import Bridge
+
+        if not isinstance(self.bridge, Bridge):
+            raise ValueError(f"`Scenario.bridge` = {self.bridge!r}: give a Bridge spec")
         object.__setattr__(self, "train", as_train(self.train))
         p = Problems("Scenario")
         p.positive("speed", self.speed)
@@ -75,10 +79,17 @@ class Scenario:
             p.add("irregularities", self.irregularities, "give an Irregularities spec or None")
         if not isinstance(self.train, Train):
             p.add("train", self.train, "give a Train or a vehicle spec")
+        if not p.items and not self.track_radius > 0.0:
+            p.add("bridge.radius", self.bridge.radius, f"the track centreline's radius "
+                  f"{self.track_radius:.3f} m is not positive: the track offset "
+                  f"{self.bridge.track.centre_offset} m lies beyond the centre of curvature")
+        if not p.items and not self.end_time > 0.0:
+            p.add("front_start", self.front_start, f"the whole train has left the "
+                  f"{self.bridge.length} m bridge before t = 0; start it further back")
         cant = self.bridge.cant
         if isinstance(cant, str) and cant == "balanced" and p.items == []:
             phi = self.cant_angle
-            if phi > MAX_BALANCED_CANT:
+            if abs(phi) > MAX_BALANCED_CANT:
                 p.add("bridge.cant", f"balanced = {phi:.3f} rad", f"exceeds {MAX_BALANCED_CANT} rad "
                       "at this speed and radius; lower the speed or give a cant value")
         gauge_half = 0.5 * self.bridge.track.gauge

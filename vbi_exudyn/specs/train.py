@@ -4,7 +4,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from vbi_exudyn.specs._validate import Problems
+import math
+
+from vbi_exudyn.specs._validate import Problems, as_float_tuple
+from vbi_exudyn.specs.vehicle import Car3D, HalfCar, MovingForce, SprungMass
+
+#: the vehicle specs a train can hold
+VEHICLE_TYPES = (MovingForce, SprungMass, HalfCar, Car3D)
 
 #: [m] default gap between the rear axle of one car and the front axle of the next: a 25-26 m
 #: coach whose outer axles span about 20 m (2 l_c + 2 l_t) leaves about 5 m to the next coach.
@@ -47,15 +53,21 @@ class Train:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "vehicles", tuple(self.vehicles))
-        object.__setattr__(self, "gaps", tuple(float(g) for g in self.gaps))
+        object.__setattr__(self, "gaps", as_float_tuple(self.gaps))
         p = Problems("Train")
         if not self.vehicles:
             p.add("vehicles", self.vehicles, "give at least one vehicle")
+        for i, veh in enumerate(self.vehicles):
+            if not isinstance(veh, VEHICLE_TYPES):
+                p.add(f"vehicles[{i}]", veh, "must be a MovingForce, SprungMass, HalfCar or Car3D")
+        if not isinstance(self.gaps, tuple) or not all(isinstance(g, float) for g in self.gaps):
+            p.add("gaps", self.gaps, "must be a sequence of numbers [m]")
+            p.raise_if_any()
         if len(self.gaps) != max(len(self.vehicles) - 1, 0):
             p.add("gaps", self.gaps, f"give {max(len(self.vehicles) - 1, 0)} gaps, one between "
                   "each pair of consecutive vehicles")
         for i, g in enumerate(self.gaps):
-            if not g > 0.0:
+            if not (math.isfinite(g) and g > 0.0):
                 p.add(f"gaps[{i}]", g, "must be > 0: vehicles of a train may not overlap")
         p.raise_if_any()
 
@@ -92,8 +104,12 @@ class Train:
 
 def as_train(train_or_vehicle: object) -> Train:
     """Wrap a single vehicle spec into a one-vehicle :class:`Train`."""
-    return train_or_vehicle if isinstance(train_or_vehicle, Train) else Train(
-        vehicles=(train_or_vehicle,))
+    if isinstance(train_or_vehicle, Train):
+        return train_or_vehicle
+    if not isinstance(train_or_vehicle, VEHICLE_TYPES):
+        raise ValueError(f"`Scenario.train` = {train_or_vehicle!r}: give a Train or a vehicle spec "
+                         "(MovingForce, SprungMass, HalfCar, Car3D)")
+    return Train(vehicles=(train_or_vehicle,))
 
 
 __all__ = ["DEFAULT_AXLE_GAP", "Train", "as_train", "vehicle_axle_offsets"]

@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from vbi_exudyn.specs._validate import Problems
+from vbi_exudyn.specs._validate import Problems, as_float_tuple
 from vbi_exudyn.units import STANDARD_GRAVITY
 
 #: [m] default half gauge (half the distance between the two wheel-rail contact points) of
@@ -64,8 +64,8 @@ class MovingForce:
     name: str = "moving force"  #: [-] label
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "axle_loads", tuple(float(x) for x in self.axle_loads))
-        object.__setattr__(self, "axle_spacings", tuple(float(x) for x in self.axle_spacings))
+        object.__setattr__(self, "axle_loads", as_float_tuple(self.axle_loads))
+        object.__setattr__(self, "axle_spacings", as_float_tuple(self.axle_spacings))
         p = Problems("MovingForce")
         p.all_positive("axle_loads", self.axle_loads)
         if len(self.axle_spacings) != max(len(self.axle_loads) - 1, 0):
