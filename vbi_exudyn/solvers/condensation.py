@@ -145,9 +145,17 @@ class _ContactOperators:
         E = self.Epair[e[:, :, None], e[:, None, :]]  # (nt, K, K, 12, 12)
         GB = (Bb[:, :, None] @ E) @ W0[:, None].swapaxes(-1, -2)  # (nt, K, K, 3, 3)
         valid = cm.valid
-        GB = GB.swapaxes(2, 3).reshape(nt, K * MAX_CONTACTS, K * MAX_CONTACTS)[:, valid][:, :, valid]
-        self.Ginv = np.linalg.inv(self.G_V[None] + GB) if len(valid) else np.zeros((nt, 0, 0))
-        flat = lambda a: a.reshape(nt, K * MAX_CONTACTS, 12)[:, valid]  # noqa: E731
+        GB = GB.swapaxes(2, 3).reshape(nt, K * MAX_CONTACTS, K * MAX_CONTACTS)
+        all_valid = len(valid) == K * MAX_CONTACTS  # every wheelset 3D: no selection copies
+        if not all_valid:
+            GB = GB[:, valid][:, :, valid]
+        GB += self.G_V[None]
+        # small contact spaces: invert the whole block at once; large ones: keep G and solve
+        # per step (a batched inverse of 120 x 120 costs ~6x an LU solve)
+        self.batched = len(valid) <= BATCH_INVERSE_MAX
+        self.G = (np.linalg.inv(GB) if self.batched else GB) if len(valid) else np.zeros((nt, 0, 0))
+        flat = ((lambda a: a.reshape(nt, K * MAX_CONTACTS, 12)) if all_valid  # noqa: E731
+                else (lambda a: a.reshape(nt, K * MAX_CONTACTS, 12)[:, valid]))
         self.elem = e
         # global state indices: bridge DOFs follow the vehicles' n_V DOFs
         self.gidx = cm.n_V + np.repeat(idx, MAX_CONTACTS, axis=1)[:, valid]  # (nt, m, 12)
@@ -159,6 +167,8 @@ class _ContactOperators:
         self.exc = cm.excitation(t)  # (3, nt, m) rail profile r and its time derivatives
 
 
+#: [-] contact-space size up to which G^-1 is computed for a whole block at once
+BATCH_INVERSE_MAX = 36
 #: [-] most steps whose contact operators are computed ahead in one block
 MAX_BLOCK_STEPS = 500
 #: [B] memory one block of contact operators may take
@@ -190,8 +200,7 @@ class CondensationSolver(Solver):
         Sinv_V = _block_inverse(S_V, cm.vehicle_start)
         Y_V = Sinv_V @ cm.W_V  # (n_V, m) accelerations of unit multipliers, constant
         G_V = cm.W_V.T @ Y_V  # (m, m) constant vehicle part of B^T S^-1 W
-        WVT = np.zeros((m, n))  # W_V^T acting on the whole state
-        WVT[:, :n_V] = cm.W_V.T
+        WVT = np.ascontiguousarray(cm.W_V.T)  # (m, n_V) acts on the vehicle part of the state
         S_B = (fe.M + gamma * h * fe.C + beta * h**2 * fe.K).tocsc()
         lu = spla.splu(S_B)
         Sinv = np.zeros((n_B + 1, n_B + 1))  # padded with the dummy DOF
@@ -260,8 +269,8 @@ class CondensationSolver(Solver):
             # contact space: (B^T S^-1 W) lambda = c - B^T a0 (module docstring), with
             # c - B_B^T a0_B = [2 v W_B', v^2 W_B'', B_B] . [v~, u~, a0] at the contact DOFs
             gidx = ops.gidx[j]
-            rhs = np.einsum("smj,smj->m", ops.R3[j], Z[:, gidx]) - WVT @ a0 + ops.exc[2, j]
-            lam = ops.Ginv[j] @ rhs
+            rhs = np.einsum("smj,smj->m", ops.R3[j], Z[:, gidx]) - WVT @ a0[:n_V] + ops.exc[2, j]
+            lam = ops.G[j] @ rhs if ops.batched else np.linalg.solve(ops.G[j], rhs)
             # accelerations a = a0 + S^-1 W lambda, W = [W_V; -W_B]
             acc = a0.copy()
             acc[:n_V] += Y_V @ lam
@@ -277,7 +286,7 @@ class CondensationSolver(Solver):
             X[2] = acc
             # drift of the position- and velocity-level conditions (Eqs. A.1, A.3):
             # g = W_V^T q_V - W_B q_B,  g' = W_V^T q_V' - W_B q_B' - v W_B' q_B
-            GG = (WVT @ X[:2].T).T - np.einsum("mj,smj->sm", ops.W0[j], X[:2, gidx])
+            GG = X[:2, :n_V] @ WVT.T - np.einsum("mj,smj->sm", ops.W0[j], X[:2, gidx])
             GG[1] -= v * np.einsum("mj,mj->m", ops.W1[j], X[0, gidx])
             GG -= ops.exc[:2, j]
             if Q is not None:
