@@ -238,9 +238,10 @@ def test_dof_layout_and_contact_matrices():
     np.testing.assert_allclose(blk, [[1, 1, 0], [0, 0, 1], [-la, la, -rw]])
     assert np.count_nonzero(model.wheelsets[2].W) == np.count_nonzero(blk)
     assert model.W.shape == (27, 12)
-    # symmetric, positive definite mass; straight-track K and C symmetric
+    # symmetric, positive definite mass; straight-track unloaded-spring K and C symmetric (the
+    # preload stiffness is not symmetric: the spring axes turn with body_a only)
     np.testing.assert_allclose(model.M, model.M.T)
-    straight = assemble_vehicle(spec, speed=V, radius=math.inf, cant=0.0)
+    straight = assemble_vehicle(spec, speed=V, radius=math.inf, cant=0.0, preload_stiffness=False)
     np.testing.assert_allclose(straight.K, straight.K.T, atol=1e-6)
     np.testing.assert_allclose(straight.C, straight.C.T, atol=1e-9)
     assert np.all(np.linalg.eigvalsh(model.M) > 0)
@@ -253,3 +254,21 @@ def test_bad_conditions_are_reported_together():
     assert "speed" in msg and "radius" in msg and "cant" in msg
     with pytest.raises(TypeError, match="not a vehicle spec"):
         assemble_vehicle(object(), speed=1.0, radius=math.inf, cant=0.0)
+
+
+def test_preload_stiffness_of_the_car_body_roll_has_its_closed_form():
+    """Straight track: each secondary spring carries a quarter of the car-body weight F; its
+    lever arm h_cs below the car's CG turns with the roll (destabilising F h_cs phi) and its
+    axes turn with the car, which tilts the preload and gives back F h_cs phi (1 - k_z/k_y)
+    (a spring without lateral stiffness keeps its force on the car's own axis, through the
+    CG's vertical): K_G = -m g h_cs k_z / k_y."""
+    spec = default_car3d()
+    model = assemble_vehicle(spec, speed=V, radius=math.inf, cant=0.0)
+    K_G = model.extras["preload_stiffness"]
+    i = model.dof_names.index("car.phi")
+    ky, kz = spec.secondary_stiffness[1], spec.secondary_stiffness[2]
+    expected = -spec.car_mass * 9.81 * spec.car_cg_above_secondary * kz / ky
+    assert K_G[i, i] == pytest.approx(expected, rel=1e-9)
+    # and without the preload terms the model is the paper's unloaded one
+    plain = assemble_vehicle(spec, speed=V, radius=math.inf, cant=0.0, preload_stiffness=False)
+    np.testing.assert_allclose(model.K - K_G, plain.K, atol=1e-6)

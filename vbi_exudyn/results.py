@@ -151,12 +151,28 @@ class Result:
         return self.contact_forces[..., 2]
 
     def derail_factor(self) -> np.ndarray:
-        """(n_t, n_w, 2) Eq. (33) per wheel: half the tangential resultant over the normal force."""
-        return indices.derail_factor(self.normal_forces, self.tangential_forces)
+        """(n_t, n_w, 2) Eq. (33) per wheel: half the tangential resultant over the normal force.
+
+        The contact is bilateral (rigid), so a lifted wheel shows as a normal force <= 0; its
+        derail factor is reported as inf (see :attr:`wheel_lift`)."""
+        n = self.normal_forces
+        if np.all(n > 0.0):
+            return indices.derail_factor(n, self.tangential_forces)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            d = 0.5 * np.abs(self.tangential_forces)[..., None] / n
+        return np.where(n > 0.0, d, np.inf)
 
     def offload_factor(self) -> np.ndarray:
-        """(n_t, n_w) Eq. (34) per wheelset."""
-        return indices.offload_factor(self.normal_forces)
+        """(n_t, n_w) Eq. (34) per wheelset; > 1 where a wheel has lifted (tension)."""
+        n = self.normal_forces
+        if np.all(n > 0.0):
+            return indices.offload_factor(n)
+        return np.abs(n[..., 0] - n[..., 1]) / np.sum(n, axis=-1)
+
+    @property
+    def wheel_lift(self) -> bool:
+        """True when any wheel's normal force went <= 0 (the rigid contact held it in tension)."""
+        return bool(np.any(self.normal_forces <= 0.0))
 
     def dimensionless_contact_forces(self) -> np.ndarray:
         """(n_t, n_w, 3): normal forces over the static wheel load, tangential over the static
@@ -220,9 +236,8 @@ class Result:
         out["peak normal force [N]"] = float(np.max(self.normal_forces))
         out["min normal force [N]"] = float(np.min(self.normal_forces))
         out["peak |tangential force| [N]"] = float(np.max(np.abs(self.tangential_forces)))
-        if np.all(self.normal_forces > 0):
-            out["peak derail factor"] = float(np.max(self.derail_factor()))
-            out["peak offload factor"] = float(np.max(self.offload_factor()))
+        out["peak derail factor"] = float(np.max(self.derail_factor()))
+        out["peak offload factor"] = float(np.max(self.offload_factor()))
         out["max constraint residual [m]"] = self.stats.max_constraint_residual
         return out
 

@@ -44,6 +44,7 @@ from numpy.typing import NDArray
 from vbi_exudyn.assembly.trajectory import (
     body_inertia_terms,
     canted_axes,
+    skew,
     vertical_inertia_terms,
     wheelset_inertia_terms,
 )
@@ -232,7 +233,7 @@ def _check_conditions(speed: float, radius: float, cant: float, g: float) -> Non
 
 def assemble_vehicle(spec: object, *, speed: float, radius: float, cant: float,
                      gravity: bool = True, g: float = STANDARD_GRAVITY,
-                     curve_geometry: bool = True) -> VehicleModel:
+                     curve_geometry: bool = True, preload_stiffness: bool = True) -> VehicleModel:
     """Build the linear vehicle model of Eq. (5) on a curve of constant radius and cant.
 
     Parameters
@@ -249,6 +250,10 @@ def assemble_vehicle(spec: object, *, speed: float, radius: float, cant: float,
         Include gravity in F; [m/s^2] its value.
     curve_geometry
         Car3D only: include the exact curve-geometry preload of the springs in F.
+    preload_stiffness
+        Car3D only: add the geometric stiffness of the static spring forces
+        (:func:`preload_stiffness`), linearising about the loaded equilibrium; False gives the
+        paper's unloaded-spring K^V.
 
     Returns
     -------
@@ -258,7 +263,8 @@ def assemble_vehicle(spec: object, *, speed: float, radius: float, cant: float,
     cond = dict(speed=float(speed), radius=float(radius), cant=float(cant), g=float(g),
                 gravity=bool(gravity))
     if isinstance(spec, Car3D):
-        return _assemble_car3d(spec, curve_geometry=curve_geometry, **cond)
+        return _assemble_car3d(spec, curve_geometry=curve_geometry,
+                               preload_stiffness=preload_stiffness, **cond)
     if isinstance(spec, SprungMass):
         return _assemble_sprung_mass(spec, **cond)
     if isinstance(spec, HalfCar):
@@ -269,8 +275,8 @@ def assemble_vehicle(spec: object, *, speed: float, radius: float, cant: float,
                     "spec; give a MovingForce, SprungMass, HalfCar or Car3D")
 
 
-def _assemble_car3d(spec: Car3D, *, speed, radius, cant, g, gravity, curve_geometry
-                    ) -> VehicleModel:
+def _assemble_car3d(spec: Car3D, *, speed, radius, cant, g, gravity, curve_geometry,
+                    preload_stiffness=True) -> VehicleModel:
     layout = spec.body_layout()
     slices, names, start = {}, [], 0
     for body in CAR3D_BODIES:
@@ -297,9 +303,11 @@ def _assemble_car3d(spec: Car3D, *, speed, radius, cant, g, gravity, curve_geome
         C[sl, sl] += Gb
         K[sl, sl] += Kb
         F[sl] += Fb
-    preloads = {}
+    preloads, springs = {}, []
     for spring in spec.suspension():  # suspension: K, C and the curve-geometry preload
         B = np.zeros((3, n))
+        # body_b's coordinates live in its own trajectory frame; like the paper's K^V we take
+        # them as if in body_a's axes (the frames differ by the yaw (s_b - s_a)/R <= 4e-3)
         B[:, slices[spring.body_b]] += point_matrix(
             spring.point_b, wheelset=spring.body_b.startswith("wheelset"))
         B[:, slices[spring.body_a]] -= point_matrix(
@@ -307,10 +315,12 @@ def _assemble_car3d(spec: Car3D, *, speed, radius, cant, g, gravity, curve_geome
         k, c = np.asarray(spring.stiffness), np.asarray(spring.damping)
         K += B.T @ (k[:, None] * B)
         C += B.T @ (c[:, None] * B)
+        e0 = np.zeros(3)
         if curve_geometry:
             e0 = spring_preload(spec, spring, radius=radius, cant=cant)
             preloads[spring.name] = e0
             F -= B.T @ (k * e0)
+        springs.append((spring, B, k, e0))
     wheelsets = []
     for i in range(4):
         body = f"wheelset{i + 1}"
@@ -319,10 +329,84 @@ def _assemble_car3d(spec: Car3D, *, speed, radius, cant, g, gravity, curve_geome
         wheelsets.append(WheelsetContact(offset=layout[body][0], kind=KIND_3D, W=W,
                                          half_gauge=spec.half_gauge,
                                          wheel_radius=spec.wheel_radius))
+    extras = {"spring_preloads": preloads}
+    if preload_stiffness:
+        W_all = np.hstack([w.W for w in wheelsets])
+        K_G = _preload_stiffness_fixed_point(K, F, W_all, springs, slices, n)
+        K = K + K_G
+        extras["preload_stiffness"] = K_G
     return VehicleModel(spec=spec, n_dof=n, dof_names=tuple(names), M=M, C=C, K=K, F=F,
                         wheelsets=tuple(wheelsets), point_loads=(), body_slices=slices,
                         total_mass=spec.total_mass, speed=speed, radius=radius, cant=cant,
-                        extras={"spring_preloads": preloads})
+                        extras=extras)
+
+
+#: [-] relative change of the static equilibrium at which the preload-stiffness iteration stops
+PRELOAD_ITERATION_TOLERANCE = 1e-12
+#: [-] most iterations (the map contracts by ~K_G/K ~ 0.3 per iteration: ~25 reach 1e-12)
+PRELOAD_ITERATION_MAX = 60
+
+
+def rotation_map(body: str, sl: slice, n: int) -> NDArray:
+    """(3, n): the small rotation vector alpha = (phi, psi, theta) of ``body`` from its DOFs."""
+    H = np.zeros((3, n))
+    if body.startswith("wheelset"):  # [y, z, phi]: roll only, yaw and pitch tied to the track
+        H[0, sl.start + 2] = 1.0
+    else:  # [y, z, psi, phi, theta]
+        H[0, sl.start + 3], H[1, sl.start + 2], H[2, sl.start + 4] = 1.0, 1.0, 1.0
+    return H
+
+
+def preload_stiffness(springs, slices: dict, q0: NDArray, n: int) -> NDArray:
+    r"""Geometric stiffness of the spring preloads about the static state ``q0``, (n, n).
+
+    The paper's K^V is the stiffness of unloaded linear springs.  About the loaded static
+    equilibrium, the same multibody model (a zero-length spring with stiffness along body_a's
+    axes, force f_B = -R_A K R_A^T (p_b - p_a) on body_b at its point b, opposite on body_a at a,
+    which is what Exudyn's rigid-body spring-damper computes) has two more first-order terms:
+
+    * the lever arms of the preload rotate with the bodies: dM_B = [f0 x][b x] alpha_B,
+      dM_A = -[f0 x][a x] alpha_A (the car body's weight acting above its secondary springs
+      gives the familiar destabilising roll moment m g h_cs phi);
+    * the spring axes rotate with body_a: df_B = -([f0 x] + K [Delta0 x]) alpha_A, zero for an
+      isotropic spring.
+
+    f0 = -K Delta0 is each spring's static force on body_b, Delta0 = B q0 + e0 its static
+    deflection.  The generalised forces Q give K_G = -dQ/dq; K_G is not symmetric.
+    """
+    K_G = np.zeros((n, n))
+    for spring, B, k, e0 in springs:  # every vector in body_a's axes
+        delta0 = B @ q0 + e0
+        f0 = -k * delta0
+        Ha = rotation_map(spring.body_a, slices[spring.body_a], n)
+        Hb = rotation_map(spring.body_b, slices[spring.body_b], n)
+        a, b = np.asarray(spring.point_a, float), np.asarray(spring.point_b, float)
+        K_G -= Hb.T @ skew(f0) @ skew(b) @ Hb
+        K_G += Ha.T @ skew(f0) @ skew(a) @ Ha
+        T = -(skew(f0) + k[:, None] * skew(delta0))
+        K_G -= B.T @ T @ Ha
+    return K_G
+
+
+def _preload_stiffness_fixed_point(K, F, W, springs, slices, n) -> NDArray:
+    """K_G consistent with the equilibrium it is linearised about (fixed-point iteration)."""
+    K_G = np.zeros((n, n))
+    q_prev = None
+    for _ in range(PRELOAD_ITERATION_MAX):
+        q0 = _constrained_static(K + K_G, F, W)
+        if q_prev is not None and np.max(np.abs(q0 - q_prev)) <= (
+                PRELOAD_ITERATION_TOLERANCE * max(np.max(np.abs(q0)), 1.0)):
+            break
+        q_prev = q0
+        K_G = preload_stiffness(springs, slices, q0, n)
+    return K_G
+
+
+def _constrained_static(K: NDArray, F: NDArray, W: NDArray) -> NDArray:
+    """q of [[K, -W], [W^T, 0]] [q; lam] = [F; 0] (rigid track)."""
+    n, m = W.shape
+    A = np.block([[K, -W], [W.T, np.zeros((m, m))]])
+    return np.linalg.solve(A, np.concatenate([F, np.zeros(m)]))[:n]
 
 
 def _vertical_model(spec, masses, K_susp, C_susp, contacts, names, slices, *,
