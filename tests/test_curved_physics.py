@@ -50,6 +50,13 @@ def runs():
     return out
 
 
+def _on_position_grid(result, values, ref):
+    """``values`` of ``result`` resampled at the front-axle deck positions of ``ref``'s samples
+    (the deck arc advances at v R / R_t, which differs between radii by ~1e-3)."""
+    pos = lambda r: r.scenario.front_start + r.t * r.scenario.speed * r.scenario.deck_arc_ratio  # noqa: E731
+    return np.interp(pos(ref), pos(result), values)
+
+
 def _centrifugal(result) -> float:
     sc = result.scenario
     return sc.train.vehicles[0].total_mass * sc.speed**2 / sc.track_radius
@@ -57,23 +64,27 @@ def _centrifugal(result) -> float:
 
 def test_dimensionless_radial_response_collapses_for_all_radii(runs):
     """Fig. 11(e): radial midspan / pseudo-static is one curve for every R."""
-    straight = runs[math.inf].bridge["radial"][:, 0]
+    ref = runs[math.inf]
+    straight = ref.bridge["radial"][:, 0]
     curves = []
     for R in RADII:
         r = runs[R]
         ps = r.pseudo_static["radial"][:, 0]
         peak = ps[np.argmax(np.abs(ps))]
         assert peak < 0.0  # centrifugal load pushes the deck outward (-Z^t)
-        curves.append((r.bridge["radial"][:, 0] - straight) / peak)
+        curves.append((_on_position_grid(r, r.bridge["radial"][:, 0], ref) - straight) / peak)
     spread = np.max(np.abs(np.array(curves) - curves[-1]))
     assert spread < COLLAPSE_TOLERANCE, f"dimensionless radial spread {spread:.2e}"
     assert 0.9 < np.max(curves[0]) < 1.2  # a dynamic amplification of order one
 
 
 def test_vertical_response_does_not_depend_on_radius(runs):
-    ref = runs[math.inf].bridge["vertical"][:, 0]
+    straight = runs[math.inf]
+    ref = straight.bridge["vertical"][:, 0]
     for R in RADII:
-        diff = np.max(np.abs(runs[R].bridge["vertical"][:, 0] - ref)) / np.max(np.abs(ref))
+        r = runs[R]
+        diff = (np.max(np.abs(_on_position_grid(r, r.bridge["vertical"][:, 0], straight) - ref))
+                / np.max(np.abs(ref)))
         assert diff < VERTICAL_R_TOLERANCE, f"R = {R}: vertical differs by {diff:.2e}"
 
 

@@ -112,9 +112,12 @@ def test_single_vehicle_is_wrapped_into_a_train(car):
 def test_end_time_whole_crossing(car):
     v = kmh(300)
     sc = Scenario(bridge=table1_bridge(), train=car, speed=v)
-    # front axle at s = 0 at t = 0; last axle at -20.4 m must travel to s = 30 m
-    assert sc.end_time == approx((30.0 + 20.4) / v)
-    assert sc.end_time == approx(0.6048)
+    # front axle at s = 0 at t = 0; last axle at -20.4 m must travel to s = 30 m along the deck
+    # axis, which it does at v R / R_t (the track lies 2.63 m outside the axis, R_t = R + 2.63)
+    ratio = 5000.0 / (5000.0 + 2.63)
+    assert sc.deck_arc_ratio == approx(ratio)
+    assert sc.end_time == approx((30.0 + 20.4) / (v * ratio))
+    assert sc.end_time == approx(0.6048 / ratio)
 
 
 def test_end_time_with_start_offset_and_tail(car):
@@ -122,7 +125,7 @@ def test_end_time_with_start_offset_and_tail(car):
     sc = Scenario(bridge=table1_bridge(), train=Train.uniform(car, 2), speed=v,
                   front_start=-10.0, tail=0.5)
     # last axle at -10 - 45.8 = -55.8 m; it leaves at s = 30 m, then 0.5 s of free vibration
-    assert sc.end_time == approx((30.0 + 55.8) / v + 0.5)
+    assert sc.end_time == approx((30.0 + 55.8) / (v * sc.deck_arc_ratio) + 0.5)
 
 
 def test_duration_overrides_crossing_and_tail(car):

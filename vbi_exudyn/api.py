@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from vbi_exudyn.solvers import condensation, dense  # noqa: F401  (register the solvers)
+from vbi_exudyn.solvers import condensation, dense, exudyn_solver  # noqa: F401  (registers them)
 from vbi_exudyn.solvers.base import OutputRequest, SolverOptions, get_solver
 
 

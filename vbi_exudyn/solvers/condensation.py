@@ -79,7 +79,7 @@ def constrained_accelerations(cm: CoupledModel, t, q_V, v_V, q_B, v_B):
     WB = _rows_matrix(rows[:, 0], idx, cm.valid, m, n_B)
     W1 = _rows_matrix(rows[:, 1], idx, cm.valid, m, n_B)
     W2 = _rows_matrix(rows[:, 2], idx, cm.valid, m, n_B)
-    v = cm.speed
+    v = cm.arc_rate
     h_V = cm.F_V - cm.C_V @ v_V - cm.K_V @ q_V
     h_B = cm.bridge_load(t)[:n_B] - fe.C @ v_B - fe.K @ q_B
     c = 2 * v * (W1 @ v_B) + v**2 * (W2 @ q_B) + cm.excitation(t)[2]
@@ -118,7 +118,7 @@ class _ContactOperators:
 
     def __init__(self, cm: CoupledModel, Sinv: np.ndarray, G_V: np.ndarray, *, h, beta, gamma):
         self.cm, self.Sinv, self.G_V = cm, Sinv, G_V
-        self.h, self.c1, self.c2 = h, 2 * cm.speed * gamma * h, cm.speed**2 * beta * h * h
+        self.h, self.c1, self.c2 = h, 2 * cm.arc_rate * gamma * h, cm.arc_rate**2 * beta * h * h
         K = len(cm.ws_axles)
         m = cm.n_lambda
         # S_B^-1 restricted to pairs of elements, (n_el+1, n_el+1, 12, 12): the gather of the
@@ -163,7 +163,8 @@ class _ContactOperators:
         self.W0, self.W1, self.W2, self.Bb = flat(W0), flat(W1), flat(W2), flat(Bb)
         self.W0ws = W0  # (nt, K, 3, 12) for the bridge acceleration update
         # rows acting on [v~, u~, a0] at the contact DOFs: c - B_B^T a0 (module docstring)
-        self.R3 = np.stack([2 * cm.speed * self.W1, cm.speed**2 * self.W2, self.Bb], axis=1)
+        self.R3 = np.stack([2 * cm.arc_rate * self.W1, cm.arc_rate**2 * self.W2, self.Bb],
+                           axis=1)
         self.exc = cm.excitation(t)  # (3, nt, m) rail profile r and its time derivatives
 
 
@@ -185,7 +186,7 @@ class CondensationSolver(Solver):
         sc, opt = self.scenario, self.options
         cm = CoupledModel(sc)
         fe = cm.fe
-        h, beta, gamma, v = opt.dt, opt.beta, opt.gamma, cm.speed
+        h, beta, gamma, v = opt.dt, opt.beta, opt.gamma, cm.arc_rate
         n_V, n_B, m = cm.n_V, cm.n_B, cm.n_lambda
         if n_B > DENSE_INVERSE_MAX_DOF:
             raise ValueError(f"`bridge` has {n_B} DOFs: the condensation solver keeps S_B^-1 "

@@ -64,7 +64,10 @@ class CoupledModel:
 
     def __init__(self, scenario) -> None:
         self.scenario = scenario
-        self.speed = float(scenario.speed)
+        self.speed = float(scenario.speed)  # along the track centreline (the train's speed)
+        # [m/s] rate of the contacts' DECK arc position: the track centreline runs at radius
+        # R_t = R - z_c beside the deck axis, so the deck arc advances at v R / R_t
+        self.arc_rate = self.speed * scenario.deck_arc_ratio
         self.fe = build_bridge(scenario.bridge)
         self.cant = scenario.cant_angle
         self.track_radius = scenario.track_radius
@@ -226,7 +229,7 @@ class CoupledModel:
     # ------------------------------------------------------------- motion
     def wheelset_positions(self, t: float | np.ndarray) -> np.ndarray:
         """(..., K) [m] arc positions of the constrained wheelsets at time(s) ``t``."""
-        s_front = self.scenario.front_start + self.speed * np.asarray(t, dtype=float)
+        s_front = self.scenario.front_start + self.arc_rate * np.asarray(t, dtype=float)
         return s_front[..., None] + self.ws_offset
 
     def excitation(self, t: float | np.ndarray) -> np.ndarray:
@@ -242,12 +245,12 @@ class CoupledModel:
             sel = self.contact_profile == kind
             if sel.any() and np.any(prof.amplitude):
                 for d in range(3):
-                    out[d][..., sel] = prof(s[..., sel], d) * self.speed**d
+                    out[d][..., sel] = prof(s[..., sel], d) * self.arc_rate**d
         return out
 
     def load_positions(self, t: float | np.ndarray) -> np.ndarray:
         """(..., P) [m] arc positions of the prescribed loads."""
-        s_front = self.scenario.front_start + self.speed * np.asarray(t, dtype=float)
+        s_front = self.scenario.front_start + self.arc_rate * np.asarray(t, dtype=float)
         return s_front[..., None] + self.load_offset
 
     def bridge_load(self, t: float) -> np.ndarray:

@@ -57,7 +57,7 @@ class DenseReferenceSolver(Solver):
         if n > DENSE_REFERENCE_MAX_DOF:
             raise ValueError(f"`scenario` has {n} DOFs: the dense reference accepts at most "
                              f"{DENSE_REFERENCE_MAX_DOF}; use the 'condensation' solver")
-        h, beta, gamma, v = opt.dt, opt.beta, opt.gamma, cm.speed
+        h, beta, gamma, v = opt.dt, opt.beta, opt.gamma, cm.arc_rate
         M = np.zeros((n, n))
         C = np.zeros((n, n))
         K = np.zeros((n, n))

@@ -65,7 +65,7 @@ def pseudo_static(model, recorder: BridgeRecorder, t: np.ndarray,
     X = np.atleast_2d(fe.static(R_pts.T).reshape(fe.n_dof, -1))  # (n_B, n_p*3)
     X = np.vstack([X, np.zeros((1, X.shape[1]))])  # dummy DOF
     out = {q: np.zeros((len(t), recorder.n_p)) for q in BRIDGE_QUANTITIES}
-    s_front = model.scenario.front_start + model.speed * t
+    s_front = model.scenario.front_start + model.arc_rate * t
     for w, axle in enumerate(model.axles):
         f = static_forces[w].copy()
         if axle.kind != "3d":  # 2D/load axles: the whole normal force at the centreline row

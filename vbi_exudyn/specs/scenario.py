@@ -52,7 +52,7 @@ class Scenario:
 
     bridge: object  #: [-] Bridge spec
     train: object  #: [-] Train or a single vehicle spec
-    speed: float  #: [m/s] constant train speed
+    speed: float  #: [m/s] constant train speed along the track centreline
     front_start: float = 0.0  #: [m] arc position of the front axle at t = 0
     duration: float | None = None  #: [s] end time; None = last axle off the bridge + tail
     tail: float = 0.0  #: [s] free-vibration time after the last axle leaves
@@ -113,6 +113,13 @@ class Scenario:
         return self.bridge.radius - self.bridge.track.centre_offset
 
     @property
+    def deck_arc_ratio(self) -> float:
+        """[-] d(deck arc)/d(track arc) = R / R_t: ``speed`` is the train's speed along the track
+        centreline; contact points advance along the deck axis at speed * this ratio."""
+        radius = self.bridge.radius
+        return 1.0 if not math.isfinite(radius) else radius / self.track_radius
+
+    @property
     def cant_angle(self) -> float:
         """[rad] the resolved cant; "balanced" gives atan(v^2 / (R g)) on the track radius.
 
@@ -131,7 +138,7 @@ class Scenario:
         if self.duration is not None:
             return float(self.duration)
         last_axle = self.front_start - self.train.length
-        return (self.bridge.length - last_axle) / self.speed + self.tail
+        return (self.bridge.length - last_axle) / (self.speed * self.deck_arc_ratio) + self.tail
 
 
 __all__ = ["GAUGE_MISMATCH_TOLERANCE", "MAX_BALANCED_CANT", "Scenario"]

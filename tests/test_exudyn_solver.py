@@ -1,0 +1,122 @@
+"""The Exudyn formulation against the condensation solver (formulation vs formulation).
+
+Tolerances are issue 3's: bridge displacements within 0.5 % of the peak, contact forces and
+car-body accelerations within 2 %.  Contact forces are compared after ONE stated low-pass
+filter applied to both histories (CONTACT_FILTER_HZ): rigid contact makes the multipliers jump
+at every element crossing, and two different integrators (Newmark + projection vs
+generalized-alpha at index 3) resolve those jumps differently for a few steps.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from conftest import straight_bridge
+
+from vbi_exudyn import (
+    Scenario,
+    SolverOptions,
+    SprungMass,
+    TrackPosition,
+    default_car3d,
+    kmh,
+    solve,
+    table1_bridge,
+)
+from vbi_exudyn.compare import compare
+
+pytest.importorskip("exudyn")
+from vbi_exudyn.solvers import exudyn_solver  # noqa: E402,F401  (registers "exudyn")
+
+#: [-] issue 3: bridge displacements relative to their peak
+BRIDGE_TOLERANCE = 5e-3
+#: [-] issue 3: contact forces and car-body accelerations relative to their peak
+FORCE_TOLERANCE = 2e-2
+#: [Hz] low-pass filter applied to both contact-force histories: element-crossing spikes last a
+#: few steps (> 1 kHz content); the vehicle and bridge response of interest is below 30 Hz
+CONTACT_FILTER_HZ = 50.0
+#: [-] steady-state tangential force vs the centrifugal share (issue 3: 0.5 %)
+CENTRIFUGAL_TOLERANCE = 5e-3
+#: [-] gravity off, uncanted curve: static contact forces of both formulations.  The centrifugal
+#: force alone shifts the car body 0.26 m outward; the condensation model linearises about the
+#: undeformed geometry (plus the preload stiffness), the absolute model keeps the terms of second
+#: order in that shift over the ~1.4 m suspension heights: measured 4.6e-3 of the peak force
+STATIC_TOLERANCE = 1e-2
+
+#: [-] static wheel loads from the damped pre-run vs the exact equilibrium: the pre-run leaves
+#: a transient of e^-15 (DEFAULT_RELAXATION_TIME); measured 2e-9
+EQUILIBRIUM_TOLERANCE = 1e-6
+
+CENTRED_TRACK = TrackPosition(e1=-0.75, e2=0.75, h=0.0)
+
+
+def test_package_imports_without_exudyn():
+    code = "import sys, vbi_exudyn; assert 'exudyn' not in sys.modules, 'exudyn imported'"
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_sprung_mass_straight_matches_condensation(section):
+    bridge = straight_bridge(section, elements=10, track=CENTRED_TRACK)
+    train = SprungMass(body_mass=20e3, stiffness=2e6, damping=2e4, wheel_mass=1.5e3)
+    sc = Scenario(bridge=bridge, train=train, speed=30.0)
+    opt = SolverOptions(dt=5e-4)
+    ref, exu = solve(sc, "condensation", options=opt), solve(sc, "exudyn", options=opt)
+    cmp = compare(ref, exu, quantities=["bridge.vertical", "contact.normal"],
+                  tolerances={"bridge.vertical": BRIDGE_TOLERANCE,
+                              "contact.normal": FORCE_TOLERANCE})
+    assert cmp.passed, cmp.table()
+    np.testing.assert_allclose(exu.static_contact_forces, ref.static_contact_forces,
+                               rtol=EQUILIBRIUM_TOLERANCE)
+    assert exu.contact_forces.shape == ref.contact_forces.shape
+    assert exu.vehicle_dofs == ref.vehicle_dofs
+
+
+@pytest.fixture(scope="module")
+def main_job_pair():
+    """Main-job geometry shortened (0.3 s), balanced cant: Table 1 bridge, R = 5000 m."""
+    sc = Scenario(bridge=table1_bridge(radius=5000.0, cant="balanced"), train=default_car3d(),
+                  speed=kmh(300), duration=0.3)
+    opt = SolverOptions(dt=1e-4)
+    return solve(sc, "condensation", options=opt), solve(sc, "exudyn", options=opt)
+
+
+def test_main_job_bridge_displacements(main_job_pair):
+    ref, exu = main_job_pair
+    cmp = compare(ref, exu, quantities=["bridge.vertical", "bridge.radial", "bridge.torsion"])
+    assert cmp.passed, cmp.table()
+
+
+def test_main_job_contact_and_carbody(main_job_pair):
+    ref, exu = main_job_pair
+    cmp = compare(ref, exu, quantities=["contact.normal", "carbody.vertical"],
+                  cutoff_hz=CONTACT_FILTER_HZ)
+    assert cmp.passed, cmp.table()
+    assert exu.carbody_acceleration.shape == ref.carbody_acceleration.shape
+
+
+def test_curved_tangential_force_is_centrifugal_share():
+    """No cant: in steady curving the rails supply the whole centripetal force, from Exudyn's
+    own rigid-body dynamics (``speed`` is the train's speed on the track centreline)."""
+    bridge = table1_bridge(radius=5000.0, elements_per_span=4)
+    car = default_car3d()
+    sc = Scenario(bridge=bridge, train=car, speed=kmh(300), duration=0.01)
+    res = solve(sc, "exudyn", options=SolverOptions(dt=1e-3))
+    R, zc = bridge.radius, bridge.track.centre_offset
+    expected = car.total_mass * sc.speed**2 / sc.track_radius  # speed is along the centreline
+    total = res.static_contact_forces[:, 2].sum()
+    assert abs(total - expected) / expected < CENTRIFUGAL_TOLERANCE, (total, expected)
+
+
+def test_curved_without_gravity_static_forces_agree():
+    """Without the weight the uncanted curve agrees statically; with it the formulations differ
+    by the weight's geometric (P-delta) stiffness, which only the absolute model has."""
+    sc = Scenario(bridge=table1_bridge(radius=5000.0, elements_per_span=4), train=default_car3d(),
+                  speed=kmh(300), duration=0.01, gravity=False)
+    opt = SolverOptions(dt=1e-3)
+    ref, exu = solve(sc, "condensation", options=opt), solve(sc, "exudyn", options=opt)
+    scale = np.abs(ref.static_contact_forces).max()
+    assert np.abs(exu.static_contact_forces - ref.static_contact_forces).max() / scale \
+        < STATIC_TOLERANCE

@@ -1,0 +1,186 @@
+"""Compare two :class:`~vbi_exudyn.Result` objects quantity by quantity (formulation checks).
+
+``compare(reference, other)`` aligns the histories on the reference's time samples (linear
+interpolation of ``other``), computes for every common quantity the largest absolute
+difference and the largest difference relative to the reference's peak |value|, and checks
+each against a named tolerance.  An optional zero-phase low-pass filter, applied to BOTH
+histories alike, removes the short spikes rigid contact produces at element crossings and the
+bridge exit, where two integrators legitimately differ (PHYSICS_NOTES, "Rigid contact").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+#: [-] default tolerances relative to the reference peak, from issue 3: bridge displacements
+#: within 0.5 % of the peak, contact forces and car-body accelerations within 2 %
+DEFAULT_TOLERANCES = {
+    "bridge.vertical": 5e-3, "bridge.radial": 5e-3, "bridge.torsion": 5e-3,
+    "contact.normal": 2e-2, "contact.tangential": 2e-2,
+    "carbody.vertical": 2e-2, "carbody.lateral": 2e-2,
+}
+#: [-] Butterworth order of the optional low-pass filter (zero phase: applied forward and back)
+FILTER_ORDER = 4
+
+
+def lowpass(x: np.ndarray, t: np.ndarray, cutoff_hz: float) -> np.ndarray:
+    """Zero-phase Butterworth low-pass of ``x`` (n_t, ...) sampled at ``t`` [s], along axis 0."""
+    from scipy.signal import butter, sosfiltfilt
+
+    fs = 1.0 / float(np.median(np.diff(t)))
+    if not 0.0 < cutoff_hz < 0.5 * fs:
+        raise ValueError(f"`cutoff_hz` = {cutoff_hz!r}: must lie in (0, {0.5 * fs:g}) Hz, below "
+                         "the Nyquist frequency of the samples")
+    sos = butter(FILTER_ORDER, cutoff_hz, fs=fs, output="sos")
+    return sosfiltfilt(sos, x, axis=0)
+
+
+def _quantities(r) -> dict[str, np.ndarray]:
+    """Histories (n_t, ...) of every compared quantity of a result."""
+    out = {f"bridge.{q}": v for q, v in r.bridge.items()}
+    out["contact.normal"] = r.contact_forces[..., :2]
+    out["contact.tangential"] = r.contact_forces[..., 2]
+    acc = r.carbody_acceleration
+    if np.isfinite(acc[..., 0]).all():
+        out["carbody.vertical"] = acc[..., 0]
+    if np.isfinite(acc[..., 1]).all():
+        out["carbody.lateral"] = acc[..., 1]
+    return out
+
+
+@dataclass
+class QuantityDiff:
+    """Differences of one quantity: [unit of the quantity] and relative to the reference peak."""
+
+    name: str
+    max_abs: float
+    max_rel: float
+    reference_peak: float
+    tolerance: float | None
+
+    @property
+    def passed(self) -> bool:
+        return self.tolerance is None or self.max_rel <= self.tolerance
+
+
+@dataclass
+class Comparison:
+    """Result of :func:`compare`: aligned histories and per-quantity differences."""
+
+    t: np.ndarray
+    reference: dict[str, np.ndarray]
+    other: dict[str, np.ndarray]
+    diffs: dict[str, QuantityDiff]
+    labels: tuple[str, str]
+    cutoff_hz: float | None = None
+    raw_reference: dict[str, np.ndarray] = field(default_factory=dict)
+    raw_other: dict[str, np.ndarray] = field(default_factory=dict)
+
+    @property
+    def passed(self) -> bool:
+        """All quantities with a tolerance are within it."""
+        return all(d.passed for d in self.diffs.values())
+
+    def failures(self) -> list[str]:
+        return [k for k, d in self.diffs.items() if not d.passed]
+
+    def table(self) -> str:
+        """A plain-text table: quantity, max abs, max rel, tolerance, pass."""
+        lines = [f"{'quantity':<22}{'max abs':>12}{'max rel':>11}{'tol':>9}  ok"]
+        for k, d in self.diffs.items():
+            tol = "-" if d.tolerance is None else f"{d.tolerance:.1e}"
+            lines.append(f"{k:<22}{d.max_abs:>12.3e}{d.max_rel:>11.2e}{tol:>9}  "
+                         f"{'yes' if d.passed else 'NO'}")
+        if self.cutoff_hz is not None:
+            lines.append(f"(both histories low-pass filtered at {self.cutoff_hz:g} Hz)")
+        return "\n".join(lines)
+
+    def plot(self, path: str | Path, quantities: list[str] | None = None) -> Path:
+        """Overlay both histories (first component of each quantity) and their difference;
+        with a filter, the unfiltered histories are drawn faintly too."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        names = quantities or list(self.diffs)
+        fig, axes = plt.subplots(len(names), 2, figsize=(11, 2.4 * len(names)), squeeze=False)
+        for row, k in zip(axes, names, strict=True):
+            a = self.reference[k].reshape(len(self.t), -1)[:, 0]
+            b = self.other[k].reshape(len(self.t), -1)[:, 0]
+            if k in self.raw_reference:
+                row[0].plot(self.t, self.raw_reference[k].reshape(len(self.t), -1)[:, 0],
+                            color="C0", alpha=0.3, lw=0.6)
+                row[0].plot(self.t, self.raw_other[k].reshape(len(self.t), -1)[:, 0],
+                            color="C1", alpha=0.3, lw=0.6)
+            row[0].plot(self.t, a, "C0", label=self.labels[0])
+            row[0].plot(self.t, b, "C1--", label=self.labels[1])
+            row[0].set_ylabel(k)
+            row[0].legend(fontsize=7)
+            row[1].plot(self.t, b - a, "C3")
+            row[1].set_ylabel(f"difference ({self.diffs[k].max_rel:.1e} of peak)")
+        for ax in axes[-1]:
+            ax.set_xlabel("t [s]")
+        fig.tight_layout()
+        path = Path(path)
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        return path
+
+
+def compare(reference, other, *, tolerances: dict[str, float] | None = None,
+            cutoff_hz: float | None = None, quantities: list[str] | None = None,
+            labels: tuple[str, str] | None = None) -> Comparison:
+    """Compare ``other`` against ``reference`` on every common quantity.
+
+    Parameters
+    ----------
+    reference, other
+        Two :class:`~vbi_exudyn.Result` objects of the same scenario.
+    tolerances
+        Quantity name -> max relative difference (to the reference peak); default
+        :data:`DEFAULT_TOLERANCES`.  Quantities without a tolerance are reported, not judged.
+    cutoff_hz
+        [Hz] if given, both histories are low-pass filtered (:func:`lowpass`) before comparing.
+    quantities
+        Restrict to these names (e.g. ``["bridge.vertical", "contact.normal"]``).
+    labels
+        Legend labels; default the two solvers' names.
+    """
+    tol = DEFAULT_TOLERANCES if tolerances is None else tolerances
+    qa, qb = _quantities(reference), _quantities(other)
+    names = [k for k in qa if k in qb and (quantities is None or k in quantities)]
+    t = np.asarray(reference.t)
+    if other.t[0] > t[0] + 1e-12 or other.t[-1] < t[-1] - 1e-12:
+        keep = (t >= other.t[0] - 1e-12) & (t <= other.t[-1] + 1e-12)
+        t = t[keep]
+    else:
+        keep = slice(None)
+    ref, oth, raw_r, raw_o, diffs = {}, {}, {}, {}, {}
+    for k in names:
+        a = np.asarray(qa[k])[keep]
+        bsrc = np.asarray(qb[k])
+        if bsrc.shape[1:] != a.shape[1:]:
+            raise ValueError(f"compare: quantity {k!r} has shape {a.shape[1:]} in `reference` but "
+                             f"{bsrc.shape[1:]} in `other`; compare results of the same scenario")
+        flat = bsrc.reshape(len(other.t), -1)
+        b = np.column_stack([np.interp(t, other.t, flat[:, j]) for j in range(flat.shape[1])]
+                            ).reshape(a.shape)
+        if cutoff_hz is not None:
+            raw_r[k], raw_o[k] = a, b
+            a, b = lowpass(a, t, cutoff_hz), lowpass(b, t, cutoff_hz)
+        ref[k], oth[k] = a, b
+        peak = float(np.max(np.abs(a))) if a.size else 0.0
+        dmax = float(np.max(np.abs(b - a))) if a.size else 0.0
+        diffs[k] = QuantityDiff(k, dmax, dmax / peak if peak > 0 else (0.0 if dmax == 0 else np.inf),
+                                peak, tol.get(k))
+    if labels is None:
+        labels = (reference.stats.solver, other.stats.solver)
+    return Comparison(t=t, reference=ref, other=oth, diffs=diffs, labels=labels,
+                      cutoff_hz=cutoff_hz, raw_reference=raw_r, raw_other=raw_o)
+
+
+__all__ = ["DEFAULT_TOLERANCES", "Comparison", "QuantityDiff", "compare", "lowpass"]

@@ -1,0 +1,654 @@
+r"""The second, independent formulation: an Exudyn multibody model in absolute coordinates.
+
+What is built (docs/exudyn_formulation.md has the derivation and the measurements):
+
+* **Bridge** -- the shared FE model on its support-reduced DOFs: one ``NodeGenericODE2`` per FE
+  node (its free DOFs), one ``ObjectGenericODE2`` per element (``E^T R^T m R E``, the same for k,
+  Rayleigh damping element by element), pier springs as one-node objects.  A matrix-free
+  ``ObjectGenericODE2`` over all nodes only hosts the marker of the contact rows (and the
+  moving-force load vector).
+* **Vehicles** -- Exudyn rigid bodies (Euler parameters) at their CGs with the spec's masses
+  and inertias, one ``ObjectConnectorRigidBodySpringDamper`` per ``SpringDamper`` of the
+  suspension list, gravity as a body load.  Every body is tied by an ``ObjectJointGeneric`` to
+  ONE prescribed "turntable" body (rotation about the centre of curvature at -v/R, or a
+  translation at v on straight track): the tie fixes the tangential position (s0 + v t), for
+  wheelsets also yaw and spin; every other motion is free, so centrifugal, gyroscopic and
+  Coriolis forces come from Exudyn's rigid-body dynamics.
+* **Contact** -- per axle, massless point nodes held at the wheel contact points by spherical
+  joints (Exudyn does the rigid kinematics) and one ``ObjectConnectorCoordinateVector`` with
+  a row per contact: ``d . (x_wheel - x_rail(s(t))) = 0`` along the track normal (right, left
+  wheel) and the in-plane lateral (tangential contact at the track centre).  The rows (bridge
+  part from the FE shape functions at the moving position) and the offsets (the ideal rail
+  geometry) are rewritten in a pre-step user function for the END of the step; the contact
+  forces are the constraint multipliers.
+* **Integration** -- Exudyn's implicit generalized-alpha (index 3, spectral radius 0.9),
+  Jacobian refreshed every step.
+* **Initial state** -- a damped pre-run on rigid track of the same curvature, from t = -T_pre
+  to 0, with temporary dampers between each body and its track frame (they act on the motion
+  relative to the track frame, so they bias nothing in steady curving); they are switched off
+  and the main run starts from the state reached, accelerations included.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from vbi_exudyn.results import BRIDGE_QUANTITIES, Result, RunStats
+from vbi_exudyn.solvers.base import Solver, SolverOptions, register_solver
+from vbi_exudyn.solvers.exudyn_parts import (
+    KIND_DOFS,
+    TIE_AXES,
+    RailRows,
+    Track,
+    contact_points,
+    element_matrices,
+    nodal_spring,
+    rot_y,
+    vehicle_def,
+)
+from vbi_exudyn.solvers.recording import BridgeRecorder, default_points
+
+#: [-] generalized-alpha spectral radius at infinite frequency: < 1 damps the step-to-step
+#: oscillation of rigid-contact multipliers after element crossings (EXUDYN_NOTES pitfall 2)
+#: while keeping second order.  Measured (Car3D, 4 elements, dt = 2e-4, straight): 0.9 leaves
+#: an alternating +-18 kN (33 %) that persists for tens of steps, 0.6 cuts the largest spike to
+#: 42 %, the median difference to 5e-5; bridge displacements are unaffected (9e-5)
+DEFAULT_SPECTRAL_RADIUS = 0.6
+#: [s] duration of the damped pre-run on rigid track that finds the initial equilibrium;
+#: measured: 10 s and 20 s give contact forces equal to 6e-6 relative (main-job car, R = 5000 m)
+DEFAULT_RELAXATION_TIME = 10.0
+#: [s] time step of the pre-run: only its end state matters, and the implicit scheme's
+#: equilibrium does not depend on the step (high modes are damped by rho_inf, not resolved)
+DEFAULT_RELAXATION_DT = 1e-2
+#: [1/s] relaxation dampers, c = rate x mass (rate x inertia for rotations): every underdamped
+#: body mode decays at ~rate/2 and the softest (car lower sway, ~2 rad/s, softened further by
+#: the weight's overturning moment) is not overdamped into a slow creep, which a rate of 8/s
+#: did (4 s left 10 % of the roll transient)
+RELAXATION_RATE = 3.0
+#: [-] Newton tolerances: the problem is linear in the bridge and nearly so in the vehicle
+NEWTON_RELATIVE_TOLERANCE = 1e-10
+NEWTON_ABSOLUTE_TOLERANCE = 1e-12
+#: [kg], [kg m^2] the prescribed turntable body (its inertia only loads its own driving constraint)
+TURNTABLE_MASS = 1.0
+#: steps are ceil(T/h - this), as in the condensation solver
+_STEP_ROUNDING = 1e-9
+#: [s] wall time between progress messages
+PROGRESS_INTERVAL = 5.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class ExudynOptions(SolverOptions):
+    """:class:`SolverOptions` plus the Exudyn formulation's own settings.
+
+    Parameters
+    ----------
+    spectral_radius
+        [-] generalized-alpha rho_inf in (0, 1].
+    relaxation_time, relaxation_dt
+        [s] duration and step of the damped pre-run that finds the initial equilibrium.
+    """
+
+    spectral_radius: float = DEFAULT_SPECTRAL_RADIUS  #: [-]
+    relaxation_time: float = DEFAULT_RELAXATION_TIME  #: [s]
+    relaxation_dt: float = DEFAULT_RELAXATION_DT  #: [s]
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        problems = []
+        if not 0.0 < self.spectral_radius <= 1.0:
+            problems.append(f"`spectral_radius` = {self.spectral_radius!r}: must lie in (0, 1]")
+        if not self.relaxation_time > 0.0:
+            problems.append(f"`relaxation_time` = {self.relaxation_time!r}: must be > 0 [s]")
+        if not self.relaxation_dt > 0.0:
+            problems.append(f"`relaxation_dt` = {self.relaxation_dt!r}: must be > 0 [s]")
+        if problems:
+            raise ValueError("ExudynOptions: " + "; ".join(problems))
+
+
+def _exudyn():
+    """Import exudyn only when the solver runs (the package imports without it)."""
+    import os
+
+    os.environ.setdefault("EXUDYN_SUPPRESS_UI_WINDOW_OPEN", "1")
+    import exudyn as exu
+    from exudyn import itemInterface as ii
+    from exudyn import utilities as eu
+
+    ii.RigidBodyInertia = eu.RigidBodyInertia  # one namespace for the builders below
+    return exu, ii
+
+
+# ============================================================================== the model
+
+
+class _Axle:
+    """Contacts of one axle: Exudyn items and the rail data the pre-step needs."""
+
+    def __init__(self, vehicle, offset, kind, rails, dirs, connector, points_ltg):
+        self.vehicle, self.offset, self.kind = vehicle, offset, kind
+        self.rails, self.dirs = rails, dirs  # [(y_r, z_r)], [1 = normal | 2 = lateral]
+        self.connector = connector
+        self.n_c = len(rails)
+        self.X0 = np.zeros((self.n_c, 3 * self.n_c))
+        self.X1 = None
+        self.offset_vec = np.zeros(self.n_c)
+        self.points_ltg = points_ltg
+        self.rows: list[tuple[np.ndarray, np.ndarray]] = []
+
+
+class ExudynModel:
+    """The Exudyn system of one scenario (module docstring); :meth:`run` integrates it."""
+
+    def __init__(self, scenario, options: ExudynOptions, output) -> None:
+        from vbi_exudyn.assembly.bridge_fe import build_bridge
+
+        exu, ii = _exudyn()
+        self.exu, self.ii = exu, ii
+        self.sc, self.opt, self.output = scenario, options, output
+        self.fe = build_bridge(scenario.bridge)
+        self.n_B = self.fe.n_dof
+        self.track = Track(radius=float(scenario.bridge.radius), cant=scenario.cant_angle,
+                           speed=float(scenario.speed) * scenario.deck_arc_ratio)
+        self.rows = RailRows(self.fe)
+        self.SC = exu.SystemContainer()
+        self.mbs = self.SC.AddSystem()
+        self.rigid_track = True
+        self.g = scenario.g if scenario.gravity else 0.0
+        self._build_bridge()
+        self._build_turntable()
+        self.vdefs = [vehicle_def(v) for v in scenario.train.vehicles]
+        self.bodies = []  # (vehicle i, BodyDef, node, s0, r0, A0)
+        self.axles: list[_Axle] = []
+        self.loads = []  # (vehicle i, offset, P)
+        self.relax = []
+        self.ties = []
+        self.order = []  # running order of all axles: ("load" | "contact", index)
+        for i, (vd, front) in enumerate(zip(self.vdefs, scenario.train.front_offsets, strict=True)):
+            self._build_vehicle(i, vd, scenario.front_start + front)
+        self.mbs.SetPreStepUserFunction(self._pre_step)
+        self.mbs.Assemble()
+        sd = self.mbs.systemData
+        self.bridge_ltg = np.concatenate([np.asarray(sd.GetNodeLTGODE2(n), dtype=int)
+                                          for n in self.bridge_nodes]) if self.bridge_nodes else \
+            np.zeros(0, dtype=int)
+        self.body_ltg = [np.asarray(sd.GetNodeLTGODE2(b[2]), dtype=int) for b in self.bodies]
+        for ax in self.axles:
+            ax.lam_ltg = np.asarray(sd.GetObjectLTGAE(ax.connector), dtype=int)
+        self.tie_ltg = [np.asarray(sd.GetObjectLTGAE(o), dtype=int) for o in self.ties]
+
+    # ----------------------------------------------------------------- bridge
+    def _build_bridge(self) -> None:
+        exu, ii, mbs, fe = self.exu, self.ii, self.mbs, self.fe
+        alpha, beta = fe.rayleigh
+        self.bridge_nodes = []
+        for n in range(fe.n_nodes):
+            k = int(np.count_nonzero(fe.dof_node == n))
+            self.bridge_nodes.append(mbs.AddNode(ii.NodeGenericODE2(
+                numberOfODE2Coordinates=k, referenceCoordinates=[0.0] * k,
+                initialCoordinates=[0.0] * k, initialCoordinates_t=[0.0] * k)))
+        for e in range(fe.n_elements):
+            Me, Ke, _ = element_matrices(fe, e)
+            nodes = [self.bridge_nodes[j] for j in fe.elem_nodes[e]]
+            mbs.AddObject(ii.ObjectGenericODE2(
+                nodeNumbers=nodes, massMatrix=_container(exu, Me), stiffnessMatrix=_container(exu, Ke),
+                dampingMatrix=_container(exu, alpha * Me + beta * Ke)))
+        for n in range(fe.n_nodes):
+            Kn, idx = nodal_spring(fe, n)
+            if np.any(Kn):
+                mbs.AddObject(ii.ObjectGenericODE2(
+                    nodeNumbers=[self.bridge_nodes[n]], massMatrix=_container(exu, 0 * Kn),
+                    stiffnessMatrix=_container(exu, Kn), dampingMatrix=_container(exu, beta * Kn)))
+        # matrix-free host of the marker over all bridge coordinates (reduced order = node order)
+        self.bridge_host = mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=self.bridge_nodes,
+                                                             forceVector=[0.0] * self.n_B))
+        self.bridge_marker = mbs.AddMarker(ii.MarkerObjectODE2Coordinates(objectNumber=self.bridge_host))
+        ground = mbs.AddNode(ii.NodePointGround())
+        self.ground_marker = mbs.AddMarker(ii.MarkerNodeCoordinates(nodeNumber=ground))
+
+    # -------------------------------------------------------------- turntable
+    def _build_turntable(self) -> None:
+        _exu, ii, mbs, tr = self.exu, self.ii, self.mbs, self.track
+        self.t_start = -self.opt.relaxation_time
+        #: [s] exudyn's clock = physical time + t_shift (exudyn refuses negative times)
+        self.t_shift = self.opt.relaxation_time
+        pos, yaw = tr.turntable_pose(self.t_start)
+        vel = np.array([0.0 if tr.curved else tr.speed, 0, 0, 0, tr.omega[1], 0])
+        self.turntable_node = mbs.AddNode(ii.NodeRigidBodyRxyz(
+            referenceCoordinates=list(tr.turntable_origin) + [0.0, 0.0, 0.0],
+            initialCoordinates=list(pos) + [0.0, yaw, 0.0], initialVelocities=list(vel)))
+        self.turntable = mbs.AddObject(ii.ObjectRigidBody(
+            physicsMass=TURNTABLE_MASS, physicsInertia=[TURNTABLE_MASS] * 3 + [0.0] * 3,
+            nodeNumber=self.turntable_node))
+        m_tt = mbs.AddMarker(ii.MarkerNodeCoordinates(nodeNumber=self.turntable_node))
+        self.turntable_drive = mbs.AddObject(ii.ObjectConnectorCoordinateVector(
+            markerNumbers=[self.ground_marker, m_tt], scalingMarker0=np.zeros((6, 0)),
+            scalingMarker1=np.eye(6), offset=self._turntable_offset(self.t_start)))
+
+    def _turntable_offset(self, t: float) -> list[float]:
+        pos, yaw = self.track.turntable_pose(t)
+        return list(self.track.turntable_origin + pos) + [0.0, yaw, 0.0]
+
+    def _turntable_motion(self, t: float, r: np.ndarray, A: np.ndarray):
+        """Pose at time t of a point/frame that sits at (r, A) at t = 0, and its velocity."""
+        tr = self.track
+        if tr.curved:
+            c0 = tr.turntable_origin
+            Ry = rot_y(-tr.speed * t / tr.radius)
+            r_t = c0 + Ry @ (r - c0)
+            return r_t, Ry @ A, np.cross(tr.omega, r_t - c0)
+        return r + np.array([tr.speed * t, 0, 0]), A, np.array([tr.speed, 0, 0])
+
+    # --------------------------------------------------------------- vehicles
+    def _build_vehicle(self, i: int, vd, s_front: float) -> None:
+        exu, ii, mbs, tr, sc = self.exu, self.ii, self.mbs, self.track, self.sc
+        track = sc.bridge.track
+        la = vd.contacts[0].half_gauge if vd.contacts else 0.0
+        from vbi_exudyn.assembly.contact import rail_geometry
+
+        yc, zc = rail_geometry(centre_offset=track.centre_offset, lower_rail_height=track.h,
+                               half_gauge=la, cant=tr.cant).centre
+        for off, P in vd.loads:
+            self.order.append(("load", len(self.loads)))
+            self.loads.append((i, s_front + off, P))
+        names = {}
+        for b in vd.bodies:
+            s0 = s_front + b.offset
+            A0 = tr.frame(s0)
+            r0 = tr.section_point(s0, yc, zc) + b.height * A0[:, 1]
+            r_i, A_i, v_i = self._turntable_motion(self.t_start, r0, A0)
+            inertia = ii.RigidBodyInertia(mass=b.mass, inertiaTensor=np.diag(b.inertia))
+            body = mbs.CreateRigidBody(
+                inertia=inertia, referencePosition=list(r0), referenceRotationMatrix=A0,
+                initialDisplacement=list(r_i - r0), initialRotationMatrix=A_i,
+                initialVelocity=list(v_i), initialAngularVelocity=list(tr.omega),
+                gravity=[0.0, -self.g, 0.0], nodeType=exu.NodeType.RotationEulerParameters,
+                returnDict=True)
+            bnum, node = body["bodyNumber"], body["nodeNumber"]
+            names[b.name] = (bnum, s0)
+            self.bodies.append((i, b, node, s0, r0, A0))
+            # tie to the turntable: joint frame = the body's track frame at t = 0
+            m0 = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=self.turntable, localHT=exu.HT(
+                rotation=A0, translation=r0 - tr.turntable_origin)))
+            m1 = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=bnum, localPosition=[0.0, 0.0, 0.0]))
+            self.ties.append(mbs.AddObject(ii.ObjectJointGeneric(
+                markerNumbers=[m0, m1], constrainedAxes=TIE_AXES[b.kind])))
+            if b.kind != "wheelset":
+                c_t, c_r = RELAXATION_RATE * b.mass, RELAXATION_RATE * np.asarray(b.inertia)
+                self.relax.append(mbs.AddObject(ii.ObjectConnectorRigidBodySpringDamper(
+                    markerNumbers=[m0, m1], stiffness=np.zeros((6, 6)),
+                    damping=np.diag([c_t, c_t, c_t, *c_r]))))
+        for sp in vd.springs:
+            (ba, _), (bb, _) = names[sp.body_a], names[sp.body_b]
+            ma = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=ba, localPosition=list(sp.point_a)))
+            mb = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=bb, localPosition=list(sp.point_b)))
+            mbs.AddObject(ii.ObjectConnectorRigidBodySpringDamper(
+                markerNumbers=[ma, mb], stiffness=np.diag([*sp.stiffness, 0.0, 0.0, 0.0]),
+                damping=np.diag([*sp.damping, 0.0, 0.0, 0.0])))
+        for c in vd.contacts:
+            bnum, s0 = names[c.body]
+            body_entry = next(e for e in self.bodies if e[0] == i and e[1].name == c.body)
+            r0, A0 = body_entry[4], body_entry[5]
+            pts = contact_points(c, centre_offset=track.centre_offset, rail_height=track.h,
+                                 cant=tr.cant)
+            pnodes, x_ref = [], []
+            for local, _, _ in pts:
+                x0 = r0 + A0 @ local
+                x_i, _, v_i = self._turntable_motion(self.t_start, x0, A0)
+                pn = mbs.AddNode(ii.NodePoint(referenceCoordinates=list(x0),
+                                              initialCoordinates=list(x_i - x0),
+                                              initialVelocities=list(v_i)))
+                mbs.AddObject(ii.ObjectMassPoint(physicsMass=0.0, nodeNumber=pn))
+                mw = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=bnum, localPosition=list(local)))
+                mp = mbs.AddMarker(ii.MarkerNodePosition(nodeNumber=pn))
+                mbs.AddObject(ii.ObjectJointSpherical(markerNumbers=[mw, mp]))
+                pnodes.append(pn)
+                x_ref.append(x0)
+            host = mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=pnodes))
+            mh = mbs.AddMarker(ii.MarkerObjectODE2Coordinates(objectNumber=host))
+            n_c = len(pts)
+            conn = mbs.AddObject(ii.ObjectConnectorCoordinateVector(
+                markerNumbers=[mh, self.bridge_marker], scalingMarker0=np.zeros((n_c, 3 * n_c)),
+                scalingMarker1=np.zeros((n_c, self.n_B)), offset=[0.0] * n_c))
+            ax = _Axle(i, s_front + c.offset, c.kind, [p[1] for p in pts], [p[2] for p in pts],
+                       conn, pnodes)
+            ax.X1 = np.zeros((n_c, self.n_B))
+            ax.x_ref = np.concatenate(x_ref)
+            self.order.append(("contact", len(self.axles)))
+            self.axles.append(ax)
+
+    # --------------------------------------------------------------- pre-step
+    def _update_rows(self, t: float) -> None:
+        """Contact rows, offsets and moving loads for time ``t``; returns nothing."""
+        tr, mbs = self.track, self.mbs
+        v = tr.speed
+        self.t_now = t
+        for ax in self.axles:
+            s = ax.offset + v * t
+            F = tr.frame(s)
+            ax.X1[:] = 0.0
+            ax.rows = []
+            for k, ((yr, zr), dcol) in enumerate(zip(ax.rails, ax.dirs, strict=True)):
+                d = F[:, dcol]
+                ax.X0[k, 3 * k:3 * k + 3] = d
+                ax.offset_vec[k] = -d @ tr.section_point(s, yr, zr)
+                if not self.rigid_track:
+                    idx, row = self.rows.row(s, yr, zr, d)
+                    if idx.size:
+                        ax.X1[k, idx] = row
+                    ax.rows.append((idx, row))
+            mbs.SetObjectParameter(ax.connector, "scalingMarker0", ax.X0)
+            mbs.SetObjectParameter(ax.connector, "scalingMarker1", ax.X1)
+            mbs.SetObjectParameter(ax.connector, "offset", ax.offset_vec)
+        if self.loads:
+            f = np.zeros(self.n_B)
+            if not self.rigid_track:
+                for _, s0, P in self.loads:
+                    s = s0 + v * t
+                    yc_zc = self._load_point
+                    d = tr.frame(s)[:, 1]
+                    idx, row = self.rows.row(s, *yc_zc, d)
+                    if idx.size:
+                        f[idx] -= P * row
+            mbs.SetObjectParameter(self.bridge_host, "forceVector", f)
+        mbs.SetObjectParameter(self.turntable_drive, "offset", self._turntable_offset(t))
+
+    def _pre_step(self, mbs, t):
+        self._update_rows(t - self.t_shift)
+        mbs.solverSignalJacobianUpdate = True
+        return True
+
+    @property
+    def _load_point(self):
+        from vbi_exudyn.assembly.contact import rail_geometry
+
+        track = self.sc.bridge.track
+        return rail_geometry(centre_offset=track.centre_offset, lower_rail_height=track.h,
+                             half_gauge=0.0, cant=self.track.cant).centre
+
+    # ------------------------------------------------------------- settings
+    def _settings(self, *, dt: float, t0: float, t1: float, initial_acc: bool):
+        exu = self.exu
+        ss = exu.SimulationSettings()
+        ti = ss.timeIntegration
+        ti.startTime, ti.endTime = t0 + self.t_shift, t1 + self.t_shift  # exudyn time >= 0
+        ti.numberOfSteps = int(round((t1 - t0) / dt))
+        ti.verboseMode = 0
+        ga = ti.generalizedAlpha
+        ga.spectralRadius = self.opt.spectral_radius
+        ga.useIndex2Constraints = False
+        ga.useNewmark = False
+        ga.computeInitialAccelerations = initial_acc
+        nw = ti.newton
+        nw.useModifiedNewton = True
+        nw.modifiedNewtonJacUpdatePerStep = True
+        nw.relativeTolerance = NEWTON_RELATIVE_TOLERANCE
+        nw.absoluteTolerance = NEWTON_ABSOLUTE_TOLERANCE
+        ss.linearSolverType = exu.LinearSolverType.EigenSparse
+        ss.solution.file.write = False
+        ss.solution.sensors.writePeriod = dt
+        ss.show.computationTime = False
+        ss.show.statistics = False
+        return ss
+
+
+    # ------------------------------------------------------------------ run
+    def run(self, solver_name: str = "exudyn") -> Result:
+        """Pre-run to the rigid-track equilibrium, then the crossing; returns the Result."""
+        exu, mbs, sd, opt, sc = self.exu, self.mbs, self.mbs.systemData, self.opt, self.sc
+        # ---- 1. damped pre-run on rigid track, t in [-T_pre, 0]
+        self.rigid_track = True
+        self._update_rows(self.t_start)
+        mbs.SolveDynamic(self._settings(dt=opt.relaxation_dt, t0=self.t_start, t1=0.0,
+                                        initial_acc=True))
+        # ---- 2. switch off the relaxation dampers, start from the state reached
+        for o in self.relax:
+            mbs.SetObjectParameter(o, "activeConnector", False)
+        self.rigid_track = False
+        self._update_rows(0.0)
+        acc = np.array(sd.GetODE2Coordinates_tt())
+        sd.SetSystemState(sd.GetSystemState(), configuration=exu.ConfigurationType.Initial)
+        sd.SetODE2Coordinates_tt(acc, configuration=exu.ConfigurationType.Initial)
+        h = opt.dt
+        n_steps = int(np.ceil(sc.end_time / h - _STEP_ROUNDING))
+        self._start_recording(n_steps)
+        self.t_now = 0.0
+        self._record(0.0, initial=True)
+        self.static_forces = self.f_out[0].copy()
+        self.ps_out[0] = self._pseudo_static()
+        mbs.SetPostStepUserFunction(self._post_step)
+        wall = time.perf_counter()
+        mbs.SolveDynamic(self._settings(dt=h, t0=0.0, t1=n_steps * h, initial_acc=False))
+        wall = time.perf_counter() - wall
+        mbs.SetPostStepUserFunction(0)
+        return self._result(solver_name, n_steps, wall)
+
+    def _start_recording(self, n_steps: int) -> None:
+        points = self.output.points or default_points(self.sc.bridge)
+        self.rec = BridgeRecorder(self.fe, points)
+        self.every = self.output.every
+        n_out = n_steps // self.every + 1
+        self.n_steps, self.step, self.j_out = n_steps, 0, 0
+        n_w = len(self.order)
+        self.t_out = np.zeros(n_out)
+        self.br_out = np.zeros((n_out, self.rec.n_p, self.rec.n_q))
+        self.body_out = np.zeros((n_out, len(self.bodies), 3, 7))
+        self.f_out = np.zeros((n_out, n_w, 3))
+        self.ps_out = np.zeros((n_out, self.rec.n_p, self.rec.n_q))
+        self.res_out = np.zeros(n_out)
+        # influence vectors x_p = K^-1 r_p^T of the recorded points (pseudo-static, Sec. 4)
+        R_pts = self.rec.R[: self.rec.n_p * self.rec.n_q].toarray()
+        self.X_infl = np.atleast_2d(self.fe.static(R_pts.T).reshape(self.n_B, -1))
+        self.env_min = self.env_max = None
+        self.clock = time.perf_counter()
+
+    def _post_step(self, mbs, t):
+        t_phys = t - self.t_shift
+        if t_phys < 0.5 * self.opt.dt or self.step >= self.n_steps:
+            return True  # exudyn also calls this when the solver initialises (t = t0)
+        self.step += 1
+        self._record(t_phys, initial=False)
+        if self.opt.progress and time.perf_counter() - self.clock > PROGRESS_INTERVAL:
+            self.clock = time.perf_counter()
+            print(f"  exudyn step {self.step}/{self.n_steps}", file=sys.stderr)
+        return True
+
+    def _record(self, t: float, *, initial: bool) -> None:
+        sd = self.mbs.systemData
+        q = np.asarray(sd.GetODE2Coordinates())
+        qB = q[self.bridge_ltg]
+        vals = self.rec.read(qB)
+        if self.env_min is None:
+            self.env_min, self.env_max = vals.copy(), vals.copy()
+        else:
+            np.minimum(self.env_min, vals, out=self.env_min)
+            np.maximum(self.env_max, vals, out=self.env_max)
+        if not initial and self.step % self.every:
+            return
+        j = self.j_out
+        self.j_out += 1
+        q_t = np.asarray(sd.GetODE2Coordinates_t())
+        q_tt = np.asarray(sd.GetODE2Coordinates_tt())
+        lam = np.asarray(sd.GetAECoordinates())
+        self.t_out[j] = t
+        self.br_out[j] = vals[: self.rec.n_p]
+        for b, ltg in enumerate(self.body_ltg):
+            self.body_out[j, b] = q[ltg], q_t[ltg], q_tt[ltg]
+        res = 0.0
+        for w, (kind, k) in enumerate(self.order):
+            if kind == "load":
+                self.f_out[j, w, :2] = 0.5 * self.loads[k][2]
+                continue
+            ax = self.axles[k]
+            la = lam[ax.lam_ltg]
+            x = np.concatenate([q[sd.GetNodeLTGODE2(pn)] for pn in ax.points_ltg])
+            x = x + ax.x_ref
+            g = ax.X0 @ x - ax.X1 @ qB + ax.offset_vec
+            res = max(res, float(np.abs(g).max()))
+            if ax.kind == "3d":
+                self.f_out[j, w] = la
+            else:
+                self.f_out[j, w, :2] = 0.5 * la[0]
+        self.res_out[j] = res
+        if not initial:
+            self.ps_out[j] = self._pseudo_static()
+
+    def _pseudo_static(self) -> np.ndarray:
+        """Static bridge response at the recorded points to the static wheel forces at their
+        current positions (vertical from normal forces, radial/torsion from tangential ones)."""
+        out = np.zeros((self.rec.n_p, self.rec.n_q))
+        X = self.X_infl.reshape(self.n_B, self.rec.n_p, self.rec.n_q)
+        for w, (kind, k) in enumerate(self.order):
+            f = self.static_forces[w]
+            if kind == "load":
+                _, s0, P = self.loads[k]
+                s = s0 + self.track.speed * self.t_now
+                d = self.track.frame(s)[:, 1]
+                idx, row = self.rows.row(s, *self._load_point, d)
+                if idx.size:
+                    out[:, 0] -= P * (row @ X[idx][:, :, 0])
+                continue
+            ax = self.axles[k]
+            for c, (idx, row) in enumerate(ax.rows):
+                if not idx.size:
+                    continue
+                infl = np.einsum("k,kpq->pq", row, X[idx])  # (n_p, n_q)
+                if ax.dirs[c] == 1:
+                    fc = f[c] if ax.kind == "3d" else f[0] + f[1]
+                    out[:, 0] -= fc * infl[:, 0]
+                else:
+                    out[:, 1:] -= f[2] * infl[:, 1:]
+        return out
+
+    # --------------------------------------------------------------- result
+    def _vehicle_histories(self, t: np.ndarray):
+        """Relative coordinates of every body in its own track frame: (q, a) (n_t, n_q)."""
+        tr = self.track
+        w = tr.omega
+        c0 = tr.turntable_origin
+        cols_q, cols_a, names, _q0 = [], [], [], []
+        for b, (i, bd, _node, _s0, r0, A0) in enumerate(self.bodies):
+            qb, vb, ab = self.body_out[:, b, 0], self.body_out[:, b, 1], self.body_out[:, b, 2]
+            r, v, a = r0 + qb[:, :3], vb[:, :3], ab[:, :3]
+            ep_ref = _ep_from_matrix(A0)
+            e, ed, edd = ep_ref + qb[:, 3:], vb[:, 3:], ab[:, 3:]
+            G = _ep_G(e)  # (n_t, 3, 4)
+            om = 2.0 * np.einsum("tij,tj->ti", G, ed)
+            om_d = 2.0 * np.einsum("tij,tj->ti", G, edd)
+            P = np.zeros((len(self.t_out), 3))
+            A = np.zeros((len(self.t_out), 3, 3))
+            for j, tj in enumerate(self.t_out):
+                P[j], A[j], _ = self._turntable_motion(tj, r0, A0)
+            arm = P - c0 if tr.curved else np.zeros_like(P)
+            d0 = r - P
+            d1 = v - np.cross(w, arm) - (0.0 if tr.curved else np.array([tr.speed, 0, 0]))
+            d2 = a - np.cross(w, np.cross(w, arm))
+            AT = A.transpose(0, 2, 1)
+            p = np.einsum("tij,tj->ti", AT, d0)
+            p2 = np.einsum("tij,tj->ti", AT, d2 - 2 * np.cross(w, d1) + np.cross(w, np.cross(w, d0)))
+            Arel = AT @ _ep_matrix(e)
+            alpha = Rotation.from_matrix(Arel).as_rotvec()
+            alpha2 = np.einsum("tij,tj->ti", AT, om_d - np.cross(w, om))
+            for name, which, comp in KIND_DOFS[bd.kind]:
+                names.append(f"vehicle{i}.{bd.name}.{name}")
+                src, src2 = (p, p2) if which == 0 else (alpha, alpha2)
+                cols_q.append(src[:, comp])
+                cols_a.append(src2[:, comp])
+        qv = np.column_stack(cols_q) if cols_q else np.zeros((len(self.t_out), 0))
+        av = np.column_stack(cols_a) if cols_a else np.zeros((len(self.t_out), 0))
+        return tuple(names), qv, av
+
+    def _result(self, solver_name: str, n_steps: int, wall: float) -> Result:
+        sl = slice(0, self.j_out)
+        t = self.t_out[sl]
+        names, qv, av = self._vehicle_histories(t)
+        self.body_out = self.body_out[sl]
+        q0 = qv[0].copy()
+        bridge = {qn: self.br_out[sl, :, k] for k, qn in enumerate(BRIDGE_QUANTITIES)}
+        n_p = self.rec.n_p
+        emin = {qn: self.env_min[n_p:, k] for k, qn in enumerate(BRIDGE_QUANTITIES)}
+        emax = {qn: self.env_max[n_p:, k] for k, qn in enumerate(BRIDGE_QUANTITIES)}
+        ps = {qn: self.ps_out[sl, :, k] for k, qn in enumerate(BRIDGE_QUANTITIES)}
+        n_v = len(self.vdefs)
+        carbody = np.full((len(t), n_v, 2), np.nan)
+        for i in range(n_v):
+            first = next((n for n in names if n.startswith(f"vehicle{i}.")), None)
+            if first is None:
+                continue
+            body = first.split(".")[1]
+            for c, dof in enumerate(("y", "z")):
+                key = f"vehicle{i}.{body}.{dof}"
+                if key in names:
+                    carbody[:, i, c] = av[:, names.index(key)]
+        axle_vehicle, axle_offset = [], []
+        fronts = self.sc.train.front_offsets
+        for kind, k in self.order:
+            if kind == "load":
+                i, s0, _ = self.loads[k]
+            else:
+                i, s0 = self.axles[k].vehicle, self.axles[k].offset
+            axle_vehicle.append(i)
+            axle_offset.append(s0 - self.sc.front_start)
+        del fronts
+        stats = RunStats(solver=solver_name, steps=n_steps, dt=self.opt.dt, wall_time=wall,
+                         max_constraint_residual=float(self.res_out[sl].max()),
+                         max_velocity_residual=float("nan"),
+                         options={"spectral_radius": self.opt.spectral_radius,
+                                  "relaxation_time": self.opt.relaxation_time,
+                                  "relaxation_dt": self.opt.relaxation_dt,
+                                  "integrator": "exudyn generalized-alpha, index 3",
+                                  "steps_per_second_integration": n_steps / wall if wall else 0.0})
+        return Result(
+            scenario=self.sc, t=t, bridge_points=self.rec.points, bridge=bridge,
+            envelope_s=self.rec.envelope_s, envelope_min=emin, envelope_max=emax,
+            pseudo_static=ps, vehicle_dofs=names, vehicle_equilibrium=q0,
+            vehicle_displacement=qv - q0, vehicle_acceleration=av, carbody_acceleration=carbody,
+            axle_vehicle=np.array(axle_vehicle), axle_offset=np.array(axle_offset),
+            contact_forces=self.f_out[sl], static_contact_forces=self.static_forces.copy(),
+            stats=stats, constraint_residual=self.res_out[sl])
+
+
+@register_solver
+class ExudynSolver(Solver):
+    """Exudyn multibody formulation with the full FE bridge (module docstring)."""
+
+    name = "exudyn"
+
+    def _integrate(self):
+        opt = self.options
+        if not isinstance(opt, ExudynOptions):
+            opt = ExudynOptions(dt=opt.dt, beta=opt.beta, gamma=opt.gamma,
+                                stabilization=opt.stabilization, progress=opt.progress)
+        return ExudynModel(self.scenario, opt, self.output).run(self.name)
+
+
+def _ep_from_matrix(A: np.ndarray) -> np.ndarray:
+    """Euler parameters (e0, e1, e2, e3), scalar first, of a rotation matrix."""
+    x, y, z, w = Rotation.from_matrix(A).as_quat()
+    return np.array([w, x, y, z])
+
+
+def _ep_matrix(e: np.ndarray) -> np.ndarray:
+    """Rotation matrices (n, 3, 3) of Euler parameters (n, 4) (normalised first)."""
+    e = e / np.linalg.norm(e, axis=1, keepdims=True)
+    return Rotation.from_quat(np.column_stack([e[:, 1], e[:, 2], e[:, 3], e[:, 0]])).as_matrix()
+
+
+def _ep_G(e: np.ndarray) -> np.ndarray:
+    """(n, 3, 4) G with global angular velocity omega = 2 G e' (Shabana; scalar-first EP)."""
+    e0, e1, e2, e3 = e[:, 0], e[:, 1], e[:, 2], e[:, 3]
+    return np.stack([np.stack([-e1, e0, -e3, e2], 1), np.stack([-e2, e3, e0, -e1], 1),
+                     np.stack([-e3, -e2, e1, e0], 1)], 1)
+
+
+def _container(exu, A: np.ndarray):
+    mc = exu.MatrixContainer()
+    mc.SetWithDenseMatrix(np.asarray(A, dtype=float), useDenseMatrix=False)
+    return mc
+
+
+__all__ = ["DEFAULT_SPECTRAL_RADIUS", "ExudynModel", "ExudynOptions", "ExudynSolver"]
