@@ -17,12 +17,16 @@ from pathlib import Path
 import numpy as np
 
 from vbi_exudyn import SOLVERS, Scenario, default_car3d, kmh, solve, table1_bridge
-from vbi_exudyn.post import indices
+from vbi_exudyn.post.safety import SAFETY_FILTER_HZ, safety_checks
 from vbi_exudyn.post.plotting import plot_bridge_response, plot_vehicle_response
 
 #: the scenario: Table 1 bridge, R = 5000 m, one default car at 300 km/h
 SCENARIO = Scenario(bridge=table1_bridge(radius=5000.0), train=default_car3d(), speed=kmh(300),
                     name="Table 1 bridge, R = 5000 m, one 27-DOF car, 300 km/h")
+#: [Hz] low-pass applied to both formulations before the filtered cross-validation: rigid contact
+#: turns the rail's profile kinks at element nodes into impulses, which the Exudyn integrator
+#: shows as one-step force spikes and the condensation solver absorbs in its projection
+CROSS_CHECK_FILTER_HZ = 50.0
 #: [s] the quick variant stops once the car is fully on the bridge (for tests)
 QUICK_DURATION = 0.15
 
@@ -52,25 +56,22 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
               f"({r.stats.steps_per_second:.0f} steps/s)")
         for key, value in r.summary().items():
             print(f"  {key:45s} {value: .6g}")
-        checks = [indices.check_limits(r.derail_factor().max(axis=-1).max(axis=-1),
-                                       indices.CHINA_DERAIL_LIMIT, "derail factor", r.t),
-                  indices.check_limits(r.offload_factor().max(axis=-1),
-                                       indices.CHINA_OFFLOAD_LIMIT, "offload factor", r.t)]
-        for c in checks:
-            print(f"  {c.name:45s} worst {c.worst:.3f} at t = {c.time_of_worst:.3f} s, "
-                  f"limit {c.limit}: {'pass' if c.passed else 'FAIL'}")
+        for check in safety_checks(r):
+            print("  " + check.line())
         r.to_npz(out / f"main_job_{name}.npz")
         r.to_csv(out / f"main_job_{name}.csv")
     plot_bridge_response(results, out / "main_job_bridge.png", title=scenario.name)
     plot_vehicle_response(results, out / "main_job_vehicle.png", title=scenario.name)
+    print(f"  (safety and comfort checks use histories low-pass filtered at {SAFETY_FILTER_HZ} Hz)")
     if len(results) >= 2:
         from vbi_exudyn.compare import compare
 
         a, b = list(results)[:2]
-        cmp = compare(results[a], results[b])
-        print(f"\ncross-validation {b} against {a}:")
-        print(cmp.table())
-        cmp.plot(out / "main_job_compare.png")
+        for cutoff, tag in ((None, "raw"), (CROSS_CHECK_FILTER_HZ, "filtered")):
+            cmp = compare(results[a], results[b], cutoff_hz=cutoff)
+            print(f"\ncross-validation, {b} against {a} ({tag}):")
+            print(cmp.table())
+            cmp.plot(out / f"main_job_compare_{tag}.png")
     print(f"\nwrote {out.resolve()}")
     r0 = results[names[0]]
     assert np.all(r0.normal_forces > 0), "a wheel lost contact"

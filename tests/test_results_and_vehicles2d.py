@@ -104,3 +104,16 @@ def test_speed_parameter_and_dimensionless_accelerations(short_run):
     np.testing.assert_allclose(d[..., 0], r.carbody_acceleration[..., 0] / sc.g)
     np.testing.assert_allclose(d[..., 1] * (-(sc.speed**2) / sc.track_radius),
                                r.carbody_acceleration[..., 1])
+
+
+def test_safety_checks_report_worst_value_time_and_place(short_run):
+    from vbi_exudyn.post.safety import safety_checks
+
+    checks = {c.name.split(" (")[0].split(" [")[0]: c for c in safety_checks(short_run, cutoff_hz=None)}
+    d = checks["derail factor"]
+    assert d.worst == pytest.approx(np.max(short_run.derail_factor()))
+    assert d.passed == (d.worst <= 0.8) and "axle" in d.where
+    o = checks["offload factor"]
+    assert o.worst == pytest.approx(np.max(short_run.offload_factor()))
+    assert o.time in short_run.t
+    assert checks["car-body lateral acceleration"].limit == pytest.approx(0.1 * 9.81)
