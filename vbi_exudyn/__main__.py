@@ -1,0 +1,123 @@
+"""Command line: ``vbi-exudyn`` (also ``python -m vbi_exudyn``).
+
+    vbi-exudyn list                               named vehicles, bridges and solvers
+    vbi-exudyn run SCENARIO.py [--solver NAME|both] [--out DIR] [--dt DT]
+
+A scenario file is a Python script that defines ``SCENARIO`` (a :class:`vbi_exudyn.Scenario`).
+Bad arguments and bad scenario files give one clear line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import runpy
+import sys
+from pathlib import Path
+
+#: exit status for bad arguments or a bad scenario file (argparse's own convention)
+EXIT_USAGE = 2
+
+
+class UsageError(Exception):
+    """A user mistake: printed as one line, exit status 2."""
+
+
+def _cmd_list(_args) -> int:
+    from vbi_exudyn import SOLVERS, VEHICLES
+    from vbi_exudyn.specs.bridge import table1_bridge
+
+    print("solvers: " + ", ".join(sorted(SOLVERS)))
+    print("vehicles:")
+    for name, make in VEHICLES.items():
+        print(f"  {name:18s} {getattr(make(), 'name', '')}")
+    b = table1_bridge()
+    print(f"bridges:\n  table1_bridge(radius=...)  paper Table 1: {b.spans[0]:g} m span, "
+          f"E = {b.section.E:.4g} Pa, default R = {b.radius:g} m")
+    return 0
+
+
+def _load_scenario(path: str):
+    from vbi_exudyn import Scenario
+
+    p = Path(path)
+    if not p.is_file():
+        raise UsageError(f"scenario file {path!r} not found")
+    try:
+        namespace = runpy.run_path(str(p), run_name="vbi_exudyn_scenario")
+    except ValueError as err:  # a spec's own validation error, folded onto one line
+        lines = [ln.strip() for ln in str(err).splitlines()]
+        raise UsageError(f"{path}: " + " ".join(lines)) from err
+    except Exception as err:  # noqa: BLE001  (any failure of the user's script)
+        raise UsageError(f"{path}: {type(err).__name__}: {err}") from err
+    sc = namespace.get("SCENARIO")
+    if not isinstance(sc, Scenario):
+        raise UsageError(f"{path}: defines no SCENARIO of type vbi_exudyn.Scenario "
+                         f"(found {type(sc).__name__})")
+    return sc
+
+
+def _cmd_run(args) -> int:
+    from vbi_exudyn import SOLVERS, SolverOptions, solve
+    from vbi_exudyn.post.plotting import plot_bridge_response, plot_vehicle_response
+    from vbi_exudyn.post.safety import safety_checks
+
+    sc = _load_scenario(args.scenario)
+    names = sorted(set(SOLVERS) - {"dense"}) if args.solver == "both" else [args.solver]
+    for n in names:
+        if n not in SOLVERS:
+            raise UsageError(f"--solver {n!r}: choose one of {sorted(SOLVERS)} or 'both'")
+    try:
+        options = SolverOptions(progress=True) if args.dt is None else SolverOptions(
+            dt=args.dt, progress=True)
+    except ValueError as err:
+        raise UsageError(f"--dt {args.dt!r}: {str(err).splitlines()[-1].strip()}") from err
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    stem = Path(args.scenario).stem
+    results = {}
+    for n in names:
+        print(f"[{n}] {sc.name or stem}: {sc.end_time:.3f} s", file=sys.stderr)
+        r = solve(sc, n, options=options)
+        results[n] = r
+        print(f"[{n}] {r.stats.steps} steps, {r.stats.wall_time:.2f} s")
+        for key, value in r.summary().items():
+            print(f"  {key:45s} {value: .6g}")
+        for check in safety_checks(r):
+            print("  " + check.line())
+        r.to_npz(out / f"{stem}_{n}.npz")
+        r.to_csv(out / f"{stem}_{n}.csv")
+    plot_bridge_response(results, out / f"{stem}_bridge.png", title=sc.name or stem)
+    plot_vehicle_response(results, out / f"{stem}_vehicle.png", title=sc.name or stem)
+    if len(results) == 2:
+        from vbi_exudyn.compare import compare
+
+        a, b = names
+        cmp = compare(results[a], results[b], cutoff_hz=args.filter)
+        print(cmp.table())
+        cmp.plot(out / f"{stem}_compare.png")
+    print(f"wrote {out.resolve()}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="vbi-exudyn", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+    sub.add_parser("list", help="named vehicles, bridges and solvers").set_defaults(func=_cmd_list)
+    run = sub.add_parser("run", help="run a scenario file")
+    run.add_argument("scenario", help="Python file defining SCENARIO")
+    run.add_argument("--solver", default="condensation", help="a solver name or 'both'")
+    run.add_argument("--out", default="out", help="output folder")
+    run.add_argument("--dt", type=float, default=None, help="time step [s]")
+    run.add_argument("--filter", type=float, default=50.0,
+                     help="low-pass [Hz] of the cross-validation (with --solver both)")
+    run.set_defaults(func=_cmd_run)
+    args = ap.parse_args(argv)
+    try:
+        return args.func(args)
+    except UsageError as err:
+        print(f"vbi-exudyn: error: {err}", file=sys.stderr)
+        return EXIT_USAGE
+
+
+if __name__ == "__main__":
+    sys.exit(main())
