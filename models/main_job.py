@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from vbi_exudyn import SOLVERS, Scenario, default_car3d, kmh, solve, table1_bridge
-from vbi_exudyn.post.safety import SAFETY_FILTER_HZ, safety_checks
 from vbi_exudyn.post.plotting import plot_bridge_response, plot_vehicle_response
+from vbi_exudyn.post.safety import SAFETY_FILTER_HZ, safety_checks
 
 #: the scenario: Table 1 bridge, R = 5000 m, one default car at 300 km/h
 SCENARIO = Scenario(bridge=table1_bridge(radius=5000.0), train=default_car3d(), speed=kmh(300),

@@ -307,5 +307,22 @@ def nodal_spring(fe, node: int) -> tuple[np.ndarray, np.ndarray]:
     return Tn.T @ ks @ Tn, idx
 
 
+def modal_matrices(fe, n_modes: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Modal bridge of the ``n_modes`` lowest FE modes: (Phi (n_dof, n), K = diag(w^2) (n, n),
+    D = Phi^T C Phi (n, n)); M = I because Phi is mass-normalised (``fe.eigen``).
+
+    D is the FE Rayleigh matrix projected, not a diagonal 2 zeta w assumed: with C = a M + b K
+    (pier springs included in K) it is diag(a + b w^2) up to round-off, which the projection
+    gives without assuming it.
+    """
+    if not 0 < n_modes <= fe.n_dof:
+        raise ValueError(f"`modes` = {n_modes!r}: must lie in [1, {fe.n_dof}] (the FE bridge's "
+                         "free DOFs)")
+    modes = fe.eigen(n_modes)
+    phi = np.asarray(modes.shapes)
+    damping = phi.T @ (fe.C @ phi)
+    return phi, np.diag(modes.omega**2), 0.5 * (damping + damping.T)
+
+
 __all__ = ["BodyDef", "ContactDef", "RailRows", "Track", "VehicleDef", "contact_points",
-           "element_matrices", "nodal_spring", "rot_y", "vehicle_def"]
+           "element_matrices", "modal_matrices", "nodal_spring", "rot_y", "vehicle_def"]

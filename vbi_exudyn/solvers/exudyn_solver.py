@@ -47,6 +47,7 @@ from vbi_exudyn.solvers.exudyn_parts import (
     Track,
     contact_points,
     element_matrices,
+    modal_matrices,
     nodal_spring,
     rot_y,
     vehicle_def,
@@ -70,6 +71,11 @@ DEFAULT_RELAXATION_DT = 1e-2
 #: the weight's overturning moment) is not overdamped into a slow creep, which a rate of 8/s
 #: did (4 s left 10 % of the roll transient)
 RELAXATION_RATE = 3.0
+#: bridge representations: "fe" = full FE (one ObjectGenericODE2 per element), "modal" = the
+#: ``modes`` lowest mass-normalised FE modes in ONE NodeGenericODE2 / ObjectGenericODE2
+BRIDGE_MODELS = ("fe", "modal")
+#: [-] default number of modes of the modal bridge (docs/exudyn_formulation.md, convergence study)
+DEFAULT_MODES = 20
 #: [-] Newton tolerances: the problem is linear in the bridge and nearly so in the vehicle
 NEWTON_RELATIVE_TOLERANCE = 1e-10
 NEWTON_ABSOLUTE_TOLERANCE = 1e-12
@@ -91,11 +97,18 @@ class ExudynOptions(SolverOptions):
         [-] generalized-alpha rho_inf in (0, 1].
     relaxation_time, relaxation_dt
         [s] duration and step of the damped pre-run that finds the initial equilibrium.
+    bridge
+        "fe" (full FE, default) or "modal" (``modes`` mass-normalised FE modes, modal damping
+        Phi^T C Phi of the FE Rayleigh matrix).
+    modes
+        [-] number of modes of the modal bridge (ignored for "fe").
     """
 
     spectral_radius: float = DEFAULT_SPECTRAL_RADIUS  #: [-]
     relaxation_time: float = DEFAULT_RELAXATION_TIME  #: [s]
     relaxation_dt: float = DEFAULT_RELAXATION_DT  #: [s]
+    bridge: str = "fe"  #: [-] "fe" | "modal"
+    modes: int = DEFAULT_MODES  #: [-]
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -106,6 +119,10 @@ class ExudynOptions(SolverOptions):
             problems.append(f"`relaxation_time` = {self.relaxation_time!r}: must be > 0 [s]")
         if not self.relaxation_dt > 0.0:
             problems.append(f"`relaxation_dt` = {self.relaxation_dt!r}: must be > 0 [s]")
+        if self.bridge not in BRIDGE_MODELS:
+            problems.append(f"`bridge` = {self.bridge!r}: must be one of {BRIDGE_MODELS}")
+        if isinstance(self.modes, bool) or not isinstance(self.modes, int) or self.modes < 1:
+            problems.append(f"`modes` = {self.modes!r}: must be a positive integer")
         if problems:
             raise ValueError("ExudynOptions: " + "; ".join(problems))
 
@@ -152,6 +169,11 @@ class ExudynModel:
         self.sc, self.opt, self.output = scenario, options, output
         self.fe = build_bridge(scenario.bridge)
         self.n_B = self.fe.n_dof
+        self.modal = options.bridge == "modal"
+        if self.modal:
+            self.phi, self.modal_K, self.modal_D = modal_matrices(self.fe, options.modes)
+        #: bridge coordinates in exudyn: the reduced FE DOFs, or the modal coordinates
+        self.n_coord = self.phi.shape[1] if self.modal else self.n_B
         self.track = Track(radius=float(scenario.bridge.radius), cant=scenario.cant_angle,
                            speed=float(scenario.speed) * scenario.deck_arc_ratio)
         self.rows = RailRows(self.fe)
@@ -183,6 +205,28 @@ class ExudynModel:
 
     # ----------------------------------------------------------------- bridge
     def _build_bridge(self) -> None:
+        if self.modal:
+            self._build_modal_bridge()
+        else:
+            self._build_fe_bridge()
+        ground = self.mbs.AddNode(self.ii.NodePointGround())
+        self.ground_marker = self.mbs.AddMarker(self.ii.MarkerNodeCoordinates(nodeNumber=ground))
+
+    def _build_modal_bridge(self) -> None:
+        """ONE NodeGenericODE2 of modal coordinates eta, q_B = Phi eta; ONE ObjectGenericODE2
+        with M = I, K = diag(w^2), D = Phi^T C Phi that also hosts the contact marker."""
+        exu, ii, mbs = self.exu, self.ii, self.mbs
+        n = self.n_coord
+        self.bridge_nodes = [mbs.AddNode(ii.NodeGenericODE2(
+            numberOfODE2Coordinates=n, referenceCoordinates=[0.0] * n,
+            initialCoordinates=[0.0] * n, initialCoordinates_t=[0.0] * n))]
+        self.bridge_host = mbs.AddObject(ii.ObjectGenericODE2(
+            nodeNumbers=self.bridge_nodes, massMatrix=_container(exu, np.eye(n)),
+            stiffnessMatrix=_container(exu, self.modal_K),
+            dampingMatrix=_container(exu, self.modal_D), forceVector=[0.0] * n))
+        self.bridge_marker = mbs.AddMarker(ii.MarkerObjectODE2Coordinates(objectNumber=self.bridge_host))
+
+    def _build_fe_bridge(self) -> None:
         exu, ii, mbs, fe = self.exu, self.ii, self.mbs, self.fe
         alpha, beta = fe.rayleigh
         self.bridge_nodes = []
@@ -207,8 +251,6 @@ class ExudynModel:
         self.bridge_host = mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=self.bridge_nodes,
                                                              forceVector=[0.0] * self.n_B))
         self.bridge_marker = mbs.AddMarker(ii.MarkerObjectODE2Coordinates(objectNumber=self.bridge_host))
-        ground = mbs.AddNode(ii.NodePointGround())
-        self.ground_marker = mbs.AddMarker(ii.MarkerNodeCoordinates(nodeNumber=ground))
 
     # -------------------------------------------------------------- turntable
     def _build_turntable(self) -> None:
@@ -313,10 +355,10 @@ class ExudynModel:
             n_c = len(pts)
             conn = mbs.AddObject(ii.ObjectConnectorCoordinateVector(
                 markerNumbers=[mh, self.bridge_marker], scalingMarker0=np.zeros((n_c, 3 * n_c)),
-                scalingMarker1=np.zeros((n_c, self.n_B)), offset=[0.0] * n_c))
+                scalingMarker1=np.zeros((n_c, self.n_coord)), offset=[0.0] * n_c))
             ax = _Axle(i, s_front + c.offset, c.kind, [p[1] for p in pts], [p[2] for p in pts],
                        conn, pnodes)
-            ax.X1 = np.zeros((n_c, self.n_B))
+            ax.X1 = np.zeros((n_c, self.n_coord))
             ax.x_ref = np.concatenate(x_ref)
             self.order.append(("contact", len(self.axles)))
             self.axles.append(ax)
@@ -339,7 +381,10 @@ class ExudynModel:
                 if not self.rigid_track:
                     idx, row = self.rows.row(s, yr, zr, d)
                     if idx.size:
-                        ax.X1[k, idx] = row
+                        if self.modal:
+                            ax.X1[k] = row @ self.phi[idx]
+                        else:
+                            ax.X1[k, idx] = row
                     ax.rows.append((idx, row))
             mbs.SetObjectParameter(ax.connector, "scalingMarker0", ax.X0)
             mbs.SetObjectParameter(ax.connector, "scalingMarker1", ax.X1)
@@ -354,6 +399,8 @@ class ExudynModel:
                     idx, row = self.rows.row(s, *yc_zc, d)
                     if idx.size:
                         f[idx] -= P * row
+            if self.modal:
+                f = self.phi.T @ f
             mbs.SetObjectParameter(self.bridge_host, "forceVector", f)
         mbs.SetObjectParameter(self.turntable_drive, "offset", self._turntable_offset(t))
 
@@ -460,8 +507,8 @@ class ExudynModel:
     def _record(self, t: float, *, initial: bool) -> None:
         sd = self.mbs.systemData
         q = np.asarray(sd.GetODE2Coordinates())
-        qB = q[self.bridge_ltg]
-        vals = self.rec.read(qB)
+        qB = q[self.bridge_ltg]  # exudyn's bridge coordinates (FE DOFs or modal)
+        vals = self.rec.read(self.phi @ qB if self.modal else qB)
         if self.env_min is None:
             self.env_min, self.env_max = vals.copy(), vals.copy()
         else:
@@ -600,6 +647,8 @@ class ExudynModel:
                          options={"spectral_radius": self.opt.spectral_radius,
                                   "relaxation_time": self.opt.relaxation_time,
                                   "relaxation_dt": self.opt.relaxation_dt,
+                                  "bridge": self.opt.bridge,
+                                  "modes": self.opt.modes if self.modal else None,
                                   "integrator": "exudyn generalized-alpha, index 3",
                                   "steps_per_second_integration": n_steps / wall if wall else 0.0})
         return Result(
