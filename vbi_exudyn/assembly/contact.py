@@ -114,6 +114,21 @@ def local_contact_rows(shape: np.ndarray, gamma: np.ndarray) -> np.ndarray:
     return np.einsum("...cq,...dqj->...dcj", gamma, shape)
 
 
+def gamma_3d_tilted(*, centre_offset: float, lower_rail_height: float, half_gauge: float,
+                    cant: np.ndarray) -> np.ndarray:
+    """Gamma (..., 3, 3) of 3D wheelsets whose contact plane is tilted by ``cant`` (...,) [rad]:
+    the track cant plus the hunting roll phi_h (Eq. 18, phi^i = phi + phi_h); vectorised form of
+    ``gamma_matrix(KIND_3D, rail_geometry(...))``."""
+    phi = np.asarray(cant, dtype=float)
+    c, s = np.cos(phi), np.sin(phi)
+    lift = half_gauge * np.abs(s)
+    yr, zr = lower_rail_height + lift - half_gauge * s, centre_offset + half_gauge * c
+    yl, zl = lower_rail_height + lift + half_gauge * s, centre_offset - half_gauge * c
+    yc, zc = 0.5 * (yr + yl), 0.5 * (zr + zl)
+    rows = [(c, s, s * yr - c * zr), (c, s, s * yl - c * zl), (-s, c, c * yc + s * zc)]
+    return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
+
+
 def vehicle_rows_3d(half_gauge: float, wheel_radius: float) -> np.ndarray:
     """W_N^Vw and W_T^Vw of one wheelset (Eq. 8) side by side: (3 DOFs [y, z, phi], 3 contacts)."""
     la, rw = half_gauge, wheel_radius
@@ -121,6 +136,6 @@ def vehicle_rows_3d(half_gauge: float, wheel_radius: float) -> np.ndarray:
 
 
 __all__ = [
-    "KIND_3D", "KIND_LOAD", "KIND_VERTICAL", "RailGeometry", "gamma_matrix", "gamma_row",
+    "gamma_3d_tilted", "KIND_3D", "KIND_LOAD", "KIND_VERTICAL", "RailGeometry", "gamma_matrix", "gamma_row",
     "local_contact_rows", "rail_geometry", "vehicle_rows_3d",
 ]

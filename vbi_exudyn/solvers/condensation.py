@@ -57,7 +57,7 @@ def initial_state(cm: CoupledModel):
     n_V, n_B = cm.n_V, cm.n_B
     q_V, v_V = cm.q0_V.copy(), np.zeros(n_V)
     q_B, v_B = np.zeros(n_B), np.zeros(n_B)
-    if cm.profiles is not None and cm.n_lambda:
+    if (cm.profiles is not None or cm.hunting is not None) and cm.n_lambda:
         # rails with irregularities: the wheelsets start on them (g = 0, g' = 0), the rest of
         # the vehicle in its smooth-track equilibrium (a small initial transient follows)
         r, rd, _ = cm.excitation(0.0)
@@ -71,7 +71,7 @@ def initial_state(cm: CoupledModel):
 def constrained_accelerations(cm: CoupledModel, t, q_V, v_V, q_B, v_B):
     """Solve M a - W lambda = h, W^T a + w'' = 0 at one instant (sparse augmented system)."""
     fe = cm.fe
-    idx, rows = cm.bridge_rows(cm.wheelset_positions(t), cm.ws_gamma)
+    idx, rows = cm.bridge_rows(cm.wheelset_positions(t), cm.wheelset_gamma(t))
     m = cm.n_lambda
     K = len(cm.ws_axles)
     n_B = cm.n_B
@@ -139,7 +139,7 @@ class _ContactOperators:
         nt, K = len(t), len(cm.ws_axles)
         s = cm.wheelset_positions(t)
         e, _ = cm.locate(s)
-        idx, rows = cm.bridge_rows(s, np.broadcast_to(cm.ws_gamma, (nt,) + cm.ws_gamma.shape))
+        idx, rows = cm.bridge_rows(s, cm.wheelset_gamma(t))
         W0, W1, W2 = rows[:, :, 0], rows[:, :, 1], rows[:, :, 2]  # (nt, K, 3, 12)
         Bb = W0 + self.c1 * W1 + self.c2 * W2
         E = self.Epair[e[:, :, None], e[:, None, :]]  # (nt, K, K, 12, 12)

@@ -32,6 +32,7 @@ from vbi_exudyn.assembly import beam
 from vbi_exudyn.assembly.bridge_fe import build_bridge
 from vbi_exudyn.assembly.contact import (
     KIND_3D,
+    gamma_3d_tilted,
     KIND_LOAD,
     KIND_VERTICAL,
     gamma_matrix,
@@ -39,6 +40,7 @@ from vbi_exudyn.assembly.contact import (
     rail_geometry,
 )
 from vbi_exudyn.assembly.vehicle import assemble_vehicle, static_equilibrium
+from vbi_exudyn.specs.excitation import klingel_wavelength
 
 #: contacts per wheelset kind (Eq. 8: two normal + one tangential for a 3D wheelset)
 CONTACTS_PER_KIND = {KIND_3D: 3, KIND_VERTICAL: 1}
@@ -86,6 +88,57 @@ class CoupledModel:
         self.contact_profile = np.array(kinds, dtype=int)
         self.contact_wheelset = np.array([k for k, a in enumerate(self.ws_axles)
                                           for _ in range(a.lam.stop - a.lam.start)], dtype=int)
+        self._setup_hunting(scenario.hunting)
+
+    def _setup_hunting(self, hunting) -> None:
+        """Klingel wavelength (Eq. 28) and a seeded phase per 3D wheelset (Eq. 27)."""
+        self.hunting = hunting
+        K = len(self.ws_axles)
+        self.hunt_on = np.array([a.kind == KIND_3D for a in self.ws_axles], dtype=bool)
+        self.hunt_wavelength = np.full(K, np.inf)
+        self.hunt_half_gauge = np.full(K, np.nan)
+        self.hunt_phase = np.zeros(K)
+        if hunting is None or not self.hunt_on.any():
+            return
+        k = 0
+        for veh in self.vehicles:
+            for ws in veh.wheelsets:
+                if ws.kind == KIND_3D:
+                    self.hunt_wavelength[k] = klingel_wavelength(ws.half_gauge, ws.wheel_radius,
+                                                                 hunting.conicity)
+                    self.hunt_half_gauge[k] = ws.half_gauge
+                k += 1
+        self.hunt_phase = hunting.phases(K)
+
+    def hunting_motion(self, s: np.ndarray, derivative: int = 0) -> np.ndarray:
+        """y_H (Eq. 27) of every wheelset at arc positions ``s`` (..., K) and its arc derivatives."""
+        out = np.zeros(np.shape(s))
+        if self.hunting is None:
+            return out
+        on = self.hunt_on
+        k = 2 * np.pi / self.hunt_wavelength[on]
+        arg = k * s[..., on] + self.hunt_phase[on]
+        trig = (np.sin, np.cos, lambda x: -np.sin(x))[derivative]
+        out[..., on] = self.hunting.amplitude * k**derivative * trig(arg)
+        return out
+
+    def wheelset_gamma(self, t: float | np.ndarray) -> np.ndarray:
+        """Gamma (..., K, 3, 3) of every wheelset at time(s) ``t``: constant, or with hunting the
+        roll phi_h = y_H mu / l_a added to the cant (Eqs. 18, 29)."""
+        t = np.asarray(t, dtype=float)
+        base = np.broadcast_to(self.ws_gamma, t.shape + self.ws_gamma.shape)
+        if self.hunting is None or not self.hunt_on.any():
+            return base
+        out = base.copy()
+        on = self.hunt_on
+        y = self.hunting_motion(self.wheelset_positions(t))[..., on]
+        phi = self.cant + y * self.hunting.conicity / self.hunt_half_gauge[on]
+        track = self.scenario.bridge.track
+        for j, k in enumerate(np.flatnonzero(on)):
+            out[..., k, :, :] = gamma_3d_tilted(
+                centre_offset=track.centre_offset, lower_rail_height=track.h,
+                half_gauge=self.hunt_half_gauge[k], cant=phi[..., j])
+        return out
 
     # ----------------------------------------------------------- vehicles
     def _assemble_vehicles(self) -> None:
@@ -238,9 +291,17 @@ class CoupledModel:
         wheel = rail + profile (Sec. 2.4, Eq. A.1)."""
         t = np.asarray(t, dtype=float)
         out = np.zeros((3,) + t.shape + (self.n_lambda,))
-        if self.profiles is None or self.n_lambda == 0:
+        if (self.profiles is None and self.hunting is None) or self.n_lambda == 0:
             return out
-        s = self.wheelset_positions(t)[..., self.contact_wheelset]
+        s_ws = self.wheelset_positions(t)
+        s = s_ws[..., self.contact_wheelset]
+        if self.hunting is not None:  # Eq. (27): the wheelsets' lateral motion on the rails
+            tang = self.contact_profile == 1
+            for d in range(3):
+                out[d][..., tang] += (self.hunting_motion(s_ws, d)[..., self.contact_wheelset]
+                                      [..., tang] * self.arc_rate**d)
+        if self.profiles is None:
+            return out
         for kind, prof in ((0, self.profiles.vertical), (1, self.profiles.alignment)):
             sel = self.contact_profile == kind
             if sel.any() and np.any(prof.amplitude):

@@ -27,7 +27,7 @@ DENSE_REFERENCE_MAX_DOF = 3000
 def dense_direction_matrices(cm: CoupledModel, t: float):
     """W, W', W'' (n x m) of Eq. (12) at time ``t``: W = [W_V; -W_B], W' = [0; -W_B'], ..."""
     n_V, n_B, m = cm.n_V, cm.n_B, cm.n_lambda
-    idx, rows = cm.bridge_rows(cm.wheelset_positions(t), cm.ws_gamma)
+    idx, rows = cm.bridge_rows(cm.wheelset_positions(t), cm.wheelset_gamma(t))
     out = []
     for d in range(3):
         W = np.zeros((n_V + n_B + 1, m))

@@ -124,5 +124,43 @@ class TrackProfiles:
     alignment: Profile
 
 
-__all__ = ["DEFAULT_TERMS", "DEFAULT_WAVELENGTHS", "SPECTRA", "Irregularities", "Profile",
+#: [m] hunting amplitude A_s (paper Sec. 2.5, after Guo et al. 2012)
+HUNTING_AMPLITUDE = 3e-3
+#: [-] effective conicity of a new wheel profile (paper Sec. 2.5)
+NEW_WHEEL_CONICITY = 1.0 / 20.0
+
+
+def klingel_wavelength(half_gauge: float, wheel_radius: float, conicity: float) -> float:
+    """Eq. (28): L_H = 2 pi sqrt(l_a r_w / mu) [m] (Klingel's kinematic hunting wavelength)."""
+    return 2.0 * np.pi * np.sqrt(half_gauge * wheel_radius / conicity)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Hunting:
+    """Kinematic hunting of every 3D wheelset (paper Sec. 2.5, Eqs. 27-29).
+
+    Each wheelset moves laterally relative to the rails by y_H = A_s sin(2 pi s / L_H + alpha_H)
+    (Eq. 27) with Klingel's wavelength L_H (Eq. 28) and its own random phase alpha_H, and rolls
+    by phi_h = y_H mu / l_a (Eq. 29), which tilts its contact directions (Gamma, Eq. 18).
+    """
+
+    amplitude: float = HUNTING_AMPLITUDE  #: [m] A_s
+    conicity: float = NEW_WHEEL_CONICITY  #: [-] effective conicity mu
+    seed: int = 0  #: [-] seed of the phases alpha_H (one per wheelset, running order)
+
+    def __post_init__(self) -> None:
+        p = Problems("Hunting")
+        p.non_negative("amplitude", self.amplitude)
+        p.in_range("conicity", self.conicity, 0.0, 1.0, "an effective conicity is a small slope")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            p.add("seed", self.seed, "must be an integer >= 0")
+        p.raise_if_any()
+
+    def phases(self, count: int) -> np.ndarray:
+        """[rad] (count,) phases alpha_H, uniform in [0, 2 pi), the same for the same seed."""
+        return np.random.default_rng(self.seed).uniform(0.0, 2 * np.pi, size=count)
+
+
+__all__ = ["DEFAULT_TERMS", "HUNTING_AMPLITUDE", "Hunting", "NEW_WHEEL_CONICITY",
+           "klingel_wavelength", "DEFAULT_WAVELENGTHS", "SPECTRA", "Irregularities", "Profile",
            "TrackProfiles", "german_spectrum"]

@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass
 
 from vbi_exudyn.specs._validate import Problems
-from vbi_exudyn.specs.excitation import Irregularities, TrackProfiles
+from vbi_exudyn.specs.excitation import Hunting, Irregularities, TrackProfiles
 from vbi_exudyn.specs.train import Train, as_train
 from vbi_exudyn.units import STANDARD_GRAVITY
 
@@ -61,6 +61,8 @@ class Scenario:
     name: str = ""  #: [-] label
     #: [-] rail irregularities (Sec. 2.4), sampled once from their seed; None = smooth rails
     irregularities: Irregularities | None = None
+    #: [-] wheelset hunting (Sec. 2.5) of every 3D wheelset; None = no hunting
+    hunting: Hunting | None = None
 
     def __post_init__(self) -> None:
         from vbi_exudyn.specs.bridge import Bridge
@@ -77,6 +79,8 @@ class Scenario:
         p.positive("g", self.g)
         if self.irregularities is not None and not isinstance(self.irregularities, Irregularities):
             p.add("irregularities", self.irregularities, "give an Irregularities spec or None")
+        if self.hunting is not None and not isinstance(self.hunting, Hunting):
+            p.add("hunting", self.hunting, "give a Hunting spec or None")
         if not isinstance(self.train, Train):
             p.add("train", self.train, "give a Train or a vehicle spec")
         if not p.items and not self.track_radius > 0.0:
