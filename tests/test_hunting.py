@@ -72,3 +72,29 @@ def test_wheelsets_hunt_with_the_prescribed_amplitude():
     y_h = cm.hunting_motion(cm.wheelset_positions(r.t))[:, 0]
     np.testing.assert_allclose(z - rw * phi, y_h, atol=1e-12)
     assert np.max(np.abs(r.tangential_forces)) > 0.0
+
+
+def test_sudden_entry_starts_at_minus_v2_over_r_and_settles_into_the_spiral_equilibrium():
+    """The paper's two entry limit cases (Sec. 4.1, Fig. 12): a sudden entry from straight track
+    starts with the car body's radial acceleration -v^2/R (dimensionless 1) -- less, in our
+    model, the pull of the curve geometry: the bogies sit inside the car body's pivots by the
+    sagitta l_c^2/2R, so its four lateral secondary springs pull it inward by 2 k_z l_c^2 / R,
+    i.e. a0 = 1 - 2 k_z l_c^2 / (m_car v^2) -- and, run on the rigid curve until the motion has
+    died out, ends in the equilibrium that the "spiral" case starts from (the static solve)."""
+    v = kmh(200)
+    far = -v * 16.0  # 16 s of rigid approach curve before the bridge
+    sc = _scenario(speed=v, hunting=None, entry="sudden", front_start=far, duration=15.0)
+    r = solve(sc, dt=5e-3)
+    a0 = r.dimensionless_carbody_acceleration()[0, 0, 1]
+    car = default_car3d()
+    geometry_pull = 2 * car.secondary_stiffness[2] * car.half_bogie_spacing**2 / (car.car_mass * v**2)
+    # sagitta vs exact chord geometry, Omega^2 and preload-stiffness terms: ~1e-4
+    assert a0 == pytest.approx(1.0 - geometry_pull, abs=1e-3)
+    # the car body's five coordinates (the lateral modes are damped by the secondary lateral
+    # dampers, e-folding in ~1.5 s); the bogies' yaw has no damper in Zhai's set and keeps a
+    # ~1e-5 rad oscillation under the undamped trapezoidal rule, so it is not part of the check
+    body = [i for i, n in enumerate(r.vehicle_dofs) if ".car." in n]
+    start = np.abs(r.vehicle_displacement[0, body]).max()
+    end = np.abs(r.vehicle_displacement[-1, body]).max()
+    assert start > 1e-1  # the car body starts ~0.2 m away from its curve equilibrium
+    assert end < 1e-4 * start, f"not settled: {end:.2e} of {start:.2e}"

@@ -55,7 +55,7 @@ def initial_state(cm: CoupledModel):
     at rest relative to the track, bridge undeformed; accelerations from the constrained system.
     """
     n_V, n_B = cm.n_V, cm.n_B
-    q_V, v_V = cm.q0_V.copy(), np.zeros(n_V)
+    q_V, v_V = cm.q_start_V.copy(), np.zeros(n_V)
     q_B, v_B = np.zeros(n_B), np.zeros(n_B)
     if (cm.profiles is not None or cm.hunting is not None) and cm.n_lambda:
         # rails with irregularities: the wheelsets start on them (g = 0, g' = 0), the rest of

@@ -152,12 +152,20 @@ class CoupledModel:
         for i, v in enumerate(self.vehicles):
             names.extend(f"vehicle{i}.{n}" for n in v.dof_names)
         self.vehicle_dofs = tuple(names)
-        self.q0_V = np.zeros(self.n_V)
+        self.q0_V = np.zeros(self.n_V)  # equilibrium on the rigid curve (long entry spiral)
+        self.q_start_V = np.zeros(self.n_V)  # the state the run starts from
         self.lam0_by_vehicle = []
+        sudden = self.scenario.entry == "sudden"
         for i, v in enumerate(self.vehicles):
+            sl = slice(self.vehicle_start[i], self.vehicle_start[i + 1])
             if v.n_dof:
                 q0, lam0 = static_equilibrium(v)
-                self.q0_V[self.vehicle_start[i]:self.vehicle_start[i + 1]] = q0
+                self.q0_V[sl] = q0
+                # sudden entry: the equilibrium on straight, uncanted track (no lateral
+                # deformation), the curve's forces switched on at t = 0
+                self.q_start_V[sl] = static_equilibrium(assemble_vehicle(
+                    v.spec, speed=self.speed, radius=math.inf, cant=0.0,
+                    gravity=self.scenario.gravity, g=self.scenario.g))[0] if sudden else q0
             else:
                 lam0 = np.zeros(0)
             self.lam0_by_vehicle.append(np.asarray(lam0, dtype=float))

@@ -15,6 +15,9 @@ from vbi_exudyn.units import STANDARD_GRAVITY
 #: practical maximum); beyond ~0.35 rad (20 deg) the small-rotation vehicle model loses meaning.
 MAX_BALANCED_CANT = 0.35
 
+#: the paper's two limit cases of the entry spiral (Sec. 4.1)
+ENTRY_CONDITIONS = ("spiral", "sudden")
+
 #: [m] allowed mismatch between the track's half rail spacing (e2 - e1) / 2 and a 3D vehicle's
 #: half gauge: the wheel contact points must lie on the rails the bridge model loads.
 GAUGE_MISMATCH_TOLERANCE = 0.01
@@ -63,6 +66,10 @@ class Scenario:
     irregularities: Irregularities | None = None
     #: [-] wheelset hunting (Sec. 2.5) of every 3D wheelset; None = no hunting
     hunting: Hunting | None = None
+    #: [-] entry condition (Sec. 4.1, Fig. 12): "spiral" = in equilibrium on the rigid curve (a
+    #: long entry spiral), "sudden" = from straight track, undeformed, the curve's centrifugal
+    #: and cant forces acting at t = 0
+    entry: str = "spiral"
 
     def __post_init__(self) -> None:
         from vbi_exudyn.specs.bridge import Bridge
@@ -79,6 +86,8 @@ class Scenario:
         p.positive("g", self.g)
         if self.irregularities is not None and not isinstance(self.irregularities, Irregularities):
             p.add("irregularities", self.irregularities, "give an Irregularities spec or None")
+        if self.entry not in ENTRY_CONDITIONS:
+            p.add("entry", self.entry, f"must be one of {ENTRY_CONDITIONS}")
         if self.hunting is not None and not isinstance(self.hunting, Hunting):
             p.add("hunting", self.hunting, "give a Hunting spec or None")
         if not isinstance(self.train, Train):
