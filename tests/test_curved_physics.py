@@ -119,3 +119,19 @@ def test_balanced_cant_makes_tangential_force_practically_zero(runs, R):
     # and it lowers the offload and derail factors against no cant
     assert np.max(r.offload_factor()) < 0.1 * np.max(runs[R].offload_factor())
     assert np.max(r.derail_factor()) < 0.1 * np.max(runs[R].derail_factor())
+
+
+def test_dimensionless_contact_forces_use_the_papers_shares(runs):
+    """Fig. 17: normal over the wheel's weight share, tangential over the centrifugal share."""
+    r = runs[5000.0]
+    d = r.dimensionless_contact_forces()
+    car = r.scenario.train.vehicles[0]
+    share = car.total_mass * r.scenario.speed**2 / r.scenario.track_radius / 4.0
+    np.testing.assert_allclose(d[..., 2], r.tangential_forces / share, rtol=1e-12)
+    np.testing.assert_allclose(d[..., 0], r.normal_forces[..., 0] / (car.total_mass * 9.81 / 8),
+                               rtol=1e-12)
+    # the inner (right, +Z^t) wheel is unloaded and the outer loaded, summing to two shares
+    # (per axle to 5e-5: the curve-geometry yaw couple also shifts load between axles; over
+    # the whole car exactly)
+    np.testing.assert_allclose(d[0, :, 0] + d[0, :, 1], 2.0, rtol=5e-5)
+    assert np.sum(d[0, :, :2]) == pytest.approx(8.0, rel=1e-6)  # Omega^2 terms: ~1e-7

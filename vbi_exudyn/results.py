@@ -53,8 +53,9 @@ class Result:
     bridge : dict quantity -> (n_t, n_p); "vertical" [m], "radial" [m], "torsion" [rad]
     envelope_s : (n_e,) [m] arc positions of the envelope points along the deck
     envelope_min, envelope_max : dict quantity -> (n_e,) extreme values over the run
-    pseudo_static : dict quantity -> (n_t, n_p): static bridge response to the vehicles' static
-        wheel forces at the same positions (vertical: normal forces; radial: tangential forces)
+    pseudo_static : dict quantity -> (n_t, n_p): the paper's pseudo-static responses (Sec. 4):
+        static bridge response to the vehicles' weight (vertical) and to their centrifugal
+        force -m v^2/R (radial, torsion) at the same positions
     vehicle_dofs : (n_q,) names "vehicle<i>.<body>.<dof>"
     vehicle_equilibrium : (n_q,) [m, rad] static equilibrium on the rigid track of the curve
     vehicle_displacement, vehicle_acceleration : (n_t, n_q) relative to ``vehicle_equilibrium``
@@ -87,6 +88,8 @@ class Result:
     constraint_residual: np.ndarray = field(default_factory=lambda: np.zeros(0))  #: (n_t,) [m]
     #: [Hz] the bridge's first natural frequencies (FE eigen-analysis), for Eq. (30)
     bridge_frequencies: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    #: [kg] (n_w,) vehicle mass carried by each axle (the paper's per-wheel shares, Fig. 17)
+    axle_mass: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     # ------------------------------------------------------------- dimensionless
     def speed_parameter(self, omega: float | None = None) -> float:
@@ -175,9 +178,19 @@ class Result:
         return bool(np.any(self.normal_forces <= 0.0))
 
     def dimensionless_contact_forces(self) -> np.ndarray:
-        """(n_t, n_w, 3): normal forces over the static wheel load, tangential over the static
-        tangential share (Sec. 4, Fig. 17); a zero static share gives nan."""
-        ref = np.where(self.static_contact_forces == 0.0, np.nan, self.static_contact_forces)
+        """(n_t, n_w, 3): normal forces over the static weight of a wheel (its axle's share
+        m_a g / 2) and the tangential force over the axle's centrifugal share m_a v^2/R (Sec. 4,
+        Fig. 17); nan where a share is zero (straight track, no gravity).  Results without axle
+        masses fall back to the static contact forces of their initial equilibrium."""
+        sc = self.scenario
+        if len(self.axle_mass) == len(self.axle_offset) and len(self.axle_mass):
+            a_c = sc.speed**2 / sc.track_radius if np.isfinite(sc.track_radius) else 0.0
+            g = sc.g if sc.gravity else 0.0
+            ref = np.stack([0.5 * self.axle_mass * g, 0.5 * self.axle_mass * g,
+                            self.axle_mass * a_c], axis=-1)
+        else:
+            ref = self.static_contact_forces
+        ref = np.where(ref == 0.0, np.nan, ref)
         return self.contact_forces / ref[None]
 
     # ------------------------------------------------------------------ export

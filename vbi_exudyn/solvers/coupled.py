@@ -59,6 +59,7 @@ class Axle:
     kind: str  #: "3d", "vertical" (constrained) or "load" (prescribed only)
     lam: slice  #: [-] slice of this axle's multipliers in the constrained set (empty for loads)
     load: tuple[float, float]  #: [N] prescribed (normal, tangential) force on the rail side
+    mass: float = 0.0  #: [kg] the vehicle mass this axle carries (pseudo-static responses)
 
 
 class CoupledModel:
@@ -188,7 +189,8 @@ class CoupledModel:
             for off, load in veh.point_loads:  # moving-force axle of mass load / g
                 mass = load / sc.g
                 axles.append(Axle(i, front + off, KIND_LOAD, slice(m, m),
-                                  (mass * (g_eff * c + a_c * s), mass * (a_c * c - g_eff * s))))
+                                  (mass * (g_eff * c + a_c * s), mass * (a_c * c - g_eff * s)),
+                                  mass))
                 gamma3.append(centre3)
             lateral_share = (veh.total_mass / len(veh.wheelsets)) if veh.wheelsets else 0.0
             for ws in veh.wheelsets:
@@ -205,7 +207,8 @@ class CoupledModel:
                 # a 2D vehicle has no lateral DOF: the rail must supply the lateral force that
                 # keeps it on the curve, applied as a prescribed load (rigid in the lateral sense)
                 lat = 0.0 if ws.kind == KIND_3D else lateral_share * (a_c * c - g_eff * s)
-                axles.append(Axle(i, front + ws.offset, ws.kind, slice(m, m + n_c), (0.0, lat)))
+                axles.append(Axle(i, front + ws.offset, ws.kind, slice(m, m + n_c), (0.0, lat),
+                                  lateral_share))
                 gammas.append(gam)
                 gamma3.append(gam if ws.kind == KIND_3D else centre3)
                 m += n_c

@@ -46,38 +46,42 @@ class BridgeRecorder:
 
 
 def pseudo_static(model, recorder: BridgeRecorder, t: np.ndarray,
-                  static_forces: np.ndarray) -> dict[str, np.ndarray]:
-    """Static bridge response to the vehicles' static contact forces at their positions at ``t``.
+                  static_forces: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """The paper's pseudo-static responses (Sec. 4) at the recorded points, (n_t, n_p) each.
 
-    Vertical uses the static normal forces, radial and torsion the static tangential forces (the
-    paper's Sec. 4: weight for the vertical, centrifugal force for the radial direction).
-
-    Parameters
-    ----------
-    model
-        The :class:`~vbi_exudyn.solvers.coupled.CoupledModel` (rows and the FE model).
-    static_forces
-        (n_w, 3) [N] static [normal right, normal left, tangential] of every axle.
+    Vertical: the static response to the vehicles' weight; radial and torsion: to their
+    centrifugal force -m v^2/R_t (horizontal, outward); each vehicle's mass split equally over
+    its wheelsets (a moving force's axle: its load / g) and applied at the track centreline, rail-head height, at the axles' positions
+    at ``t``.  It depends on the scenario only (not on a formulation's dynamics), so every
+    formulation normalises by the same numbers; with balanced cant the radial pseudo-static
+    response stays the centrifugal one, as in the paper.  ``static_forces`` is unused (kept for
+    the call signature).
     """
-    fe = model.fe
-    # influence vectors: x_p = K^-1 r_p^T for every recorded point row (K symmetric)
+    del static_forces
+    from vbi_exudyn.assembly.contact import gamma_row, rail_geometry
+
+    fe, sc = model.fe, model.scenario
     R_pts = recorder.R[: recorder.n_p * recorder.n_q].toarray()
-    X = np.atleast_2d(fe.static(R_pts.T).reshape(fe.n_dof, -1))  # (n_B, n_p*3)
+    X = np.atleast_2d(fe.static(R_pts.T).reshape(fe.n_dof, -1))  # (n_B, n_p*3), K symmetric
     X = np.vstack([X, np.zeros((1, X.shape[1]))])  # dummy DOF
+    track = sc.bridge.track
+    centre = rail_geometry(centre_offset=track.centre_offset, lower_rail_height=track.h,
+                           half_gauge=0.0, cant=model.cant).centre
+    # rows of a vertical (up) and a horizontal (+Z^t) unit force at the centreline
+    gam = np.vstack([gamma_row(centre, (1.0, 0.0)), gamma_row(centre, (0.0, 1.0)),
+                     np.zeros(3)])
+    a_c = 0.0 if not np.isfinite(model.track_radius) else model.speed**2 / model.track_radius
+    g = sc.g if sc.gravity else 0.0
     out = {q: np.zeros((len(t), recorder.n_p)) for q in BRIDGE_QUANTITIES}
-    s_front = model.scenario.front_start + model.arc_rate * t
-    for w, axle in enumerate(model.axles):
-        f = static_forces[w].copy()
-        if axle.kind != "3d":  # 2D/load axles: the whole normal force at the centreline row
-            f = np.array([f[0] + f[1], 0.0, f[2]])
-        idx, rows = model.bridge_rows(s_front + axle.offset,
-                                      np.broadcast_to(model.axle_gamma3[w], (len(t), 3, 3)))
-        # force on the bridge is -w_B lambda: response = -(w_B . x_p) lambda
+    s_front = sc.front_start + model.arc_rate * t
+    for axle in model.axles:
+        mass = axle.mass
+        idx, rows = model.bridge_rows(s_front + axle.offset, np.broadcast_to(gam, (len(t), 3, 3)))
         infl = np.einsum("tcj,tjk->tck", rows[:, 0], X[idx])  # (n_t, 3, n_p*3)
-        vert = -(infl[:, 0, :] * f[0] + infl[:, 1, :] * f[1])
-        lat = -infl[:, 2, :] * f[2]
+        vert = -infl[:, 0, :] * mass * g  # weight: a downward force
+        rad = -infl[:, 1, :] * mass * a_c  # centrifugal: an outward (-Z^t) force
         for k, q in enumerate(BRIDGE_QUANTITIES):
-            out[q] += (vert if q == "vertical" else lat)[:, k::recorder.n_q]
+            out[q] += (vert if q == "vertical" else rad)[:, k::recorder.n_q]
     return out
 
 
@@ -138,4 +142,5 @@ def build_result(model, recorder: BridgeRecorder, *, solver: str, t, q_V, a_V, l
         axle_offset=np.array([a.offset for a in model.axles]),
         contact_forces=forces, static_contact_forces=static, stats=stats,
         constraint_residual=residual,
-        bridge_frequencies=model.fe.eigen(FREQUENCIES_REPORTED).frequencies_hz)
+        bridge_frequencies=model.fe.eigen(FREQUENCIES_REPORTED).frequencies_hz,
+        axle_mass=np.array([a.mass for a in model.axles]))
