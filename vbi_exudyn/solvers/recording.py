@@ -53,9 +53,9 @@ def pseudo_static(model, recorder: BridgeRecorder, t: np.ndarray,
     centrifugal force -m v^2/R_t (horizontal, outward); each vehicle's mass split equally over
     its wheelsets (a moving force's axle: its load / g) and applied at the track centreline,
     rail-head height, at the axles' positions at ``t``.  It depends on the scenario only (not on
-    a formulation's dynamics), so every formulation normalises by the same numbers; with balanced cant the radial pseudo-static
-    response stays the centrifugal one, as in the paper.  ``static_forces`` is unused (kept for
-    the call signature).
+    a formulation's dynamics), so every formulation normalises by the same numbers; with
+    balanced cant the radial pseudo-static response stays the centrifugal one, as in the
+    paper.  ``static_forces`` is unused (kept for the call signature).
     """
     del static_forces
     from vbi_exudyn.assembly.contact import gamma_row, rail_geometry
