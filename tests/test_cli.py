@@ -46,3 +46,14 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys, content, args, fragm
     err = capsys.readouterr().err.strip().splitlines()
     assert code == EXIT_USAGE
     assert len(err) == 1 and fragment in err[0], err
+
+
+def test_validate_quick_runs_the_registry(tmp_path, capsys, monkeypatch):
+    import validation.registry as reg
+
+    # the full quick registry is tested case by case in test_validation_registry.py; here one
+    # cheap case checks the command's wiring, table and report
+    monkeypatch.setattr(reg, "REGISTRY", [c for c in reg.REGISTRY if c.name == "ss_beam_vertical_f1"])
+    assert main(["validate", "--quick", "--out", str(tmp_path)]) == 0
+    assert "ss_beam_vertical_f1" in capsys.readouterr().out
+    assert (tmp_path / "validation_report.html").is_file()

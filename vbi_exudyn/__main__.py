@@ -2,6 +2,7 @@
 
     vbi-exudyn list                               named vehicles, bridges and solvers
     vbi-exudyn run SCENARIO.py [--solver NAME|both] [--out DIR] [--dt DT]
+    vbi-exudyn validate [--quick] [--out DIR]    the validation registry and its HTML report
 
 A scenario file is a Python script that defines ``SCENARIO`` (a :class:`vbi_exudyn.Scenario`).
 Bad arguments and bad scenario files give one clear line on stderr and exit status 2.
@@ -99,6 +100,17 @@ def _cmd_run(args) -> int:
     return 0
 
 
+def _cmd_validate(args) -> int:
+    from validation.registry import run_cases, table
+    from validation.report import write_report
+
+    results = run_cases(quick=args.quick)
+    print(table(results))
+    path = write_report(results, Path(args.out) / "validation_report.html")
+    print(f"wrote {path.resolve()}")
+    return 0 if all(r.passed for r in results) else 1
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="vbi-exudyn", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
@@ -111,6 +123,12 @@ def main(argv: list[str] | None = None) -> int:
     run.add_argument("--filter", type=float, default=50.0,
                      help="low-pass [Hz] of the cross-validation (with --solver both)")
     run.set_defaults(func=_cmd_run)
+    for name, text in (("validate", "run the validation registry and write its HTML report"),
+                       ("report", "the same as validate (the report is always written)")):
+        v = sub.add_parser(name, help=text)
+        v.add_argument("--quick", action="store_true", help="the quick cases only")
+        v.add_argument("--out", default="out", help="output folder")
+        v.set_defaults(func=_cmd_validate)
     args = ap.parse_args(argv)
     try:
         return args.func(args)
