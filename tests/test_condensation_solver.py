@@ -19,6 +19,7 @@ from vbi_exudyn import (
     SolverOptions,
     SprungMass,
     TrackPosition,
+    Train,
     default_car3d,
     kmh,
     solve,
@@ -43,15 +44,19 @@ def _rel(a, b):
     return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
 
 
-@pytest.mark.parametrize("case", ["sprung_mass_straight", "car3d_curved"])
+@pytest.mark.parametrize("case", ["sprung_mass_straight", "car3d_curved", "two_cars_entering"])
 def test_condensed_equals_literal_dense_eq23(section, case):
     if case == "sprung_mass_straight":
         bridge = straight_bridge(section, elements=6)
         train = SprungMass(body_mass=20e3, stiffness=2e6, damping=2e4, wheel_mass=1.5e3)
         sc = Scenario(bridge=bridge, train=train, speed=30.0)
-    else:
+    elif case == "car3d_curved":
         bridge = Bridge(spans=(SPAN,), section=section, elements_per_span=4, radius=2500.0)
         sc = Scenario(bridge=bridge, train=default_car3d(), speed=kmh(300), duration=0.25)
+    else:  # wheelsets enter and leave during the run: the on-deck subset changes
+        bridge = Bridge(spans=(SPAN,), section=section, elements_per_span=4, radius=5000.0)
+        sc = Scenario(bridge=bridge, train=Train.uniform(default_car3d(), 2), speed=kmh(300),
+                      front_start=10.0, duration=0.4)
     opt = SolverOptions(dt=5e-4, stabilization="none")
     fast = solve(sc, "condensation", options=opt)
     ref = solve(sc, "dense", options=opt)

@@ -142,8 +142,12 @@ class _ContactOperators:
         idx, rows = cm.bridge_rows(s, cm.wheelset_gamma(t))
         W0, W1, W2 = rows[:, :, 0], rows[:, :, 1], rows[:, :, 2]  # (nt, K, 3, 12)
         Bb = W0 + self.c1 * W1 + self.c2 * W2
-        E = self.Epair[e[:, :, None], e[:, None, :]]  # (nt, K, K, 12, 12)
-        GB = (Bb[:, :, None] @ E) @ W0[:, None].swapaxes(-1, -2)  # (nt, K, K, 3, 3)
+        # only wheelsets on the deck during this block couple through the bridge
+        on = np.flatnonzero(np.any(e < len(cm.elem_s0), axis=0))
+        eo = e[:, on]
+        E = self.Epair[eo[:, :, None], eo[:, None, :]]  # (nt, K_on, K_on, 12, 12)
+        GB = np.zeros((nt, K, K, MAX_CONTACTS, MAX_CONTACTS))
+        GB[:, on[:, None], on[None, :]] = (Bb[:, on, None] @ E) @ W0[:, None, on].swapaxes(-1, -2)
         valid = cm.valid
         GB = GB.swapaxes(2, 3).reshape(nt, K * MAX_CONTACTS, K * MAX_CONTACTS)
         all_valid = len(valid) == K * MAX_CONTACTS  # every wheelset 3D: no selection copies
