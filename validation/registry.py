@@ -180,6 +180,56 @@ def _exudyn_case() -> Outcome:
                             "midspan vertical [m]", "exudyn vs condensation"))
 
 
+def _half_car_three_modes() -> Outcome:
+    """Paper Sec. 3, Fig. 6: a 4-DOF vehicle at 25 m/s over a simply supported bridge, FE
+    against a 3-mode modal solution (Omenzetter's approach; our own modal solver)."""
+    from validation.references import half_car_modal
+    from vbi_exudyn import HalfCar, OutputRequest, Scenario, TrackPosition, solve
+    from vbi_exudyn.library.vehicles import sks300_half_car
+
+    EI, mu, _ = _beam()
+    car: HalfCar = sks300_half_car()
+    v = 25.0
+    bridge = _straight(ratio=0.0, track=TrackPosition(e1=-0.75, e2=0.75, h=0.0))
+    r = solve(Scenario(bridge=bridge, train=car, speed=v), dt=2e-4, output=OutputRequest(every=5))
+    ref = half_car_modal(r.t, body_mass=car.body_mass, pitch_inertia=car.body_pitch_inertia,
+                         half_wheelbase=car.half_wheelbase, stiffness=car.stiffness,
+                         damping=car.damping, wheel_mass=car.wheel_mass, v=v, L=SPAN, EI=EI,
+                         mu=mu, zeta=0.0, n_modes=3)
+    e_b = _rel(r.bridge_displacement(SPAN / 2), ref["bridge_deflection"])
+    e_v = _rel(r.vehicle_displacement[:, 0], ref["body_displacement"])
+    return Outcome(max(e_b, e_v), f"bridge {e_b:.2%}, vehicle body {e_v:.2%} (paper: 1.16 %, "
+                   "1.99 %)", _overlay(r.t, r.bridge_displacement(SPAN / 2),
+                                       ref["bridge_deflection"], "midspan deflection [m]",
+                                       "SKS-300 half car, 25 m/s: FE vs 3 modes"))
+
+
+def _impact_spectrum(speed_parameters=(0.1, 0.2), dt=4e-4) -> Outcome:
+    """Paper Fig. 9 (vertical): impact factor of eight moving loads against the speed
+    parameter S, FE against the superposed closed-form series."""
+    from validation.references import moving_forces, static_deflection
+    from vbi_exudyn import MovingForce, Scenario, solve
+    from vbi_exudyn.post.indices import impact_factor
+
+    EI, mu, f1 = _beam()
+    n, d, P = 8, 24.0, 150e3  # eight axles 24 m apart (one load pair per vehicle, Fig. 9)
+    offsets = np.arange(n) * d
+    worst, spec = 0.0, []
+    for S in speed_parameters:
+        v = S * 2 * np.pi * f1 * SPAN / np.pi  # Eq. (30): S = pi v / (omega L)
+        sc = Scenario(bridge=_straight(ratio=0.0), speed=v, train=MovingForce(
+            axle_loads=(P,) * n, axle_spacings=(d,) * (n - 1)))
+        r = solve(sc, dt=dt)
+        ref = moving_forces(r.t, loads=[P] * n, offsets=offsets, v=v, L=SPAN, EI=EI, mu=mu,
+                            n_modes=30)
+        stat = sum(static_deflection(SPAN / 2, v * r.t - o, P=P, L=SPAN, EI=EI) for o in offsets)
+        i_fe = impact_factor(r.bridge_displacement(SPAN / 2), stat)
+        i_ref = impact_factor(ref, stat)
+        spec.append((S, i_fe, i_ref))
+        worst = max(worst, abs(i_fe - i_ref))
+    return Outcome(worst, "; ".join(f"S={S}: I={a:.4f} (ref {b:.4f})" for S, a, b in spec))
+
+
 def _overlay(t, value, reference, ylabel, title):
     import matplotlib
 
@@ -229,6 +279,18 @@ REGISTRY: list[ValidationCase] = [
                    "free-vibration amplitude at the cancellation speed / at 0.8 of it", 5e-2,
                    "the first mode's free vibration vanishes; higher modes leave ~1 %",
                    _cancellation_case),
+    ValidationCase("half_car_3_modes_fig6", "literature", "paper Sec. 3, Fig. 6 (Omenzetter "
+                   "[42]: 3-mode modal solution)", "FE vs 3 modes: max error / peak of midspan "
+                   "deflection and body displacement", 3e-2,
+                   "the paper reports 1.16 % and 1.99 % for this comparison (mode truncation)",
+                   _half_car_three_modes),
+    ValidationCase("impact_factor_spectrum_fig9", "closed form", "paper Fig. 9(a), Eqs. 30-31; "
+                   "superposed Fryba series", "max |I_FE - I_ref| at S = 0.1, 0.2", 5e-3,
+                   "0.5 % of the peak deflection (Fryba tolerance) in units of the static one",
+                   _impact_spectrum),
+    ValidationCase("impact_factor_spectrum_fig9_full", "closed form", "as above, S = 0.05..0.3",
+                   "max |I_FE - I_ref|", 5e-3, "as above",
+                   lambda: _impact_spectrum((0.05, 0.1, 0.15, 0.2, 0.25, 0.3), 4e-4), quick=False),
     ValidationCase("condensed_vs_dense_eq23", "formulation", "paper Eq. 23 (literal, dense)",
                    "contact forces, max difference / peak", 1e-8,
                    "the same discrete equations: round-off only", _identity_case),
