@@ -45,6 +45,9 @@ POINTS = (15.0, 105.0, 195.0)  #: [m] midpoints of the first, fourth and last sp
 #: [-] a continuous span's uplift under the load on its neighbour, relative to its sag: for
 #: equal spans the static influence line gives ~0.3 (measured 0.37); 0.1 asserts a real uplift
 UPLIFT_SHARE = 0.1
+#: [-] a continuous span's uplift under the load on its neighbour, relative to its sag: for
+#: equal spans the static influence line gives ~0.3 (measured 0.37); 0.1 asserts a real uplift
+UPLIFT_SHARE = 0.1
 QUICK_RADII, QUICK_CARS, QUICK_DT, QUICK_ELEMENTS = (2500.0, 20000.0), (1,), 5e-4, 8
 
 
@@ -58,10 +61,7 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--out", default="out/multispan")
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args(argv)
-    radii, cars, dt, el = ((#: [-] a continuous span's uplift under the load on its neighbour, relative to its sag: for
-#: equal spans the static influence line gives ~0.3 (measured 0.37); 0.1 asserts a real uplift
-UPLIFT_SHARE = 0.1
-QUICK_RADII, QUICK_CARS, QUICK_DT, QUICK_ELEMENTS) if args.quick
+    radii, cars, dt, el = ((QUICK_RADII, QUICK_CARS, QUICK_DT, QUICK_ELEMENTS) if args.quick
                            else (RADII, CARS, 1e-4, 20))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
