@@ -23,7 +23,7 @@ def _load(path: Path):
 
 
 def test_there_are_scenario_scripts():
-    assert {p.stem for p in MODELS} >= {"main_job", "radius_sweep", "multispan"}
+    assert {p.stem for p in MODELS} >= {"main_job", "radius_sweep", "multispan", "speed_study"}
 
 
 @pytest.mark.parametrize("path", MODELS, ids=[p.stem for p in MODELS])
