@@ -18,7 +18,7 @@ import numpy as np
 
 from vbi_exudyn import SOLVERS, Scenario, default_car3d, kmh, solve, table1_bridge
 from vbi_exudyn.post.plotting import plot_bridge_response, plot_vehicle_response
-from vbi_exudyn.post.safety import SAFETY_FILTER_HZ, safety_checks
+from vbi_exudyn.post.safety import SAFETY_FILTER_HZ, print_and_export
 
 #: the scenario: Table 1 bridge, R = 5000 m, one default car at 300 km/h
 SCENARIO = Scenario(bridge=table1_bridge(radius=5000.0), train=default_car3d(), speed=kmh(300),
@@ -50,16 +50,8 @@ def main(argv: list[str] | None = None) -> dict[str, object]:
           f"cant {scenario.cant_angle:.4f} rad, {scenario.end_time:.3f} s")
     results = {}
     for name in names:
-        r = solve(scenario, solver=name)
-        results[name] = r
-        print(f"\n[{name}] {r.stats.steps} steps in {r.stats.wall_time:.2f} s "
-              f"({r.stats.steps_per_second:.0f} steps/s)")
-        for key, value in r.summary().items():
-            print(f"  {key:45s} {value: .6g}")
-        for check in safety_checks(r):
-            print("  " + check.line())
-        r.to_npz(out / f"main_job_{name}.npz")
-        r.to_csv(out / f"main_job_{name}.csv")
+        results[name] = solve(scenario, solver=name)
+        print_and_export(name, results[name], out, "main_job")
     plot_bridge_response(results, out / "main_job_bridge.png", title=scenario.name)
     plot_vehicle_response(results, out / "main_job_vehicle.png", title=scenario.name)
     print(f"  (safety and comfort checks use histories low-pass filtered at {SAFETY_FILTER_HZ} Hz)")

@@ -60,7 +60,7 @@ def _load_scenario(path: str):
 def _cmd_run(args) -> int:
     from vbi_exudyn import SOLVERS, SolverOptions, solve
     from vbi_exudyn.post.plotting import plot_bridge_response, plot_vehicle_response
-    from vbi_exudyn.post.safety import safety_checks
+    from vbi_exudyn.post.safety import print_and_export
 
     sc = _load_scenario(args.scenario)
     names = sorted(set(SOLVERS) - {"dense"}) if args.solver == "both" else [args.solver]
@@ -78,15 +78,8 @@ def _cmd_run(args) -> int:
     results = {}
     for n in names:
         print(f"[{n}] {sc.name or stem}: {sc.end_time:.3f} s", file=sys.stderr)
-        r = solve(sc, n, options=options)
-        results[n] = r
-        print(f"[{n}] {r.stats.steps} steps, {r.stats.wall_time:.2f} s")
-        for key, value in r.summary().items():
-            print(f"  {key:45s} {value: .6g}")
-        for check in safety_checks(r):
-            print("  " + check.line())
-        r.to_npz(out / f"{stem}_{n}.npz")
-        r.to_csv(out / f"{stem}_{n}.csv")
+        results[n] = solve(sc, n, options=options)
+        print_and_export(n, results[n], out, stem)
     plot_bridge_response(results, out / f"{stem}_bridge.png", title=sc.name or stem)
     plot_vehicle_response(results, out / f"{stem}_vehicle.png", title=sc.name or stem)
     if len(results) == 2:

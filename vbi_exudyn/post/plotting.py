@@ -44,13 +44,7 @@ def plot_bridge_response(results: dict[str, object], path: str | Path, *, s: flo
     ax[0, 1].set(xlabel="t [s]", ylabel="vertical / pseudo-static [-]")
     ax[1, 1].set(xlabel="t [s]", ylabel="radial / pseudo-static [-]")
     ax[2, 1].set(xlabel="arc position s [m]", ylabel="radial envelope / pseudo-static [-]")
-    for a in ax.ravel():
-        a.grid(True, alpha=0.3)
-        if a.lines:
-            a.legend(fontsize=8)
-    if title:
-        fig.suptitle(title)
-    return _save(fig, path)
+    return _finish(fig, ax, title, path)
 
 
 def plot_vehicle_response(results: dict[str, object], path: str | Path, *, vehicle: int = 0,
@@ -73,6 +67,11 @@ def plot_vehicle_response(results: dict[str, object], path: str | Path, *, vehic
     ax[1, 1].set(xlabel="t [s]", ylabel=f"tangential contact force, axle {axle} [kN]")
     ax[2, 0].set(xlabel="t [s]", ylabel="derail factor (Eq. 33) [-]")
     ax[2, 1].set(xlabel="t [s]", ylabel="offload factor (Eq. 34) [-]")
+    return _finish(fig, ax, title, path)
+
+
+def _finish(fig, ax, title: str, path) -> Path:
+    """Grid and legends on every panel, the title, and save."""
     for a in ax.ravel():
         a.grid(True, alpha=0.3)
         if a.lines:

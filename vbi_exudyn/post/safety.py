@@ -79,3 +79,19 @@ def indices_filter_order() -> int:
     from vbi_exudyn.compare import FILTER_ORDER
 
     return 3 * FILTER_ORDER
+
+
+def print_and_export(name: str, result, out, stem: str) -> None:
+    """Print a run's statistics, peak responses and safety checks; write its NPZ and CSV."""
+    from pathlib import Path
+
+    out = Path(out)
+    r = result
+    print(f"\n[{name}] {r.stats.steps} steps in {r.stats.wall_time:.2f} s "
+          f"({r.stats.steps_per_second:.0f} steps/s)")
+    for key, value in r.summary().items():
+        print(f"  {key:45s} {value: .6g}")
+    for check in safety_checks(r):
+        print("  " + check.line())
+    r.to_npz(out / f"{stem}_{name}.npz")
+    r.to_csv(out / f"{stem}_{name}.csv")
