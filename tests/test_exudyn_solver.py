@@ -104,7 +104,6 @@ def test_curved_tangential_force_is_centrifugal_share():
     car = default_car3d()
     sc = Scenario(bridge=bridge, train=car, speed=kmh(300), duration=0.01)
     res = solve(sc, "exudyn", options=SolverOptions(dt=1e-3))
-    R, zc = bridge.radius, bridge.track.centre_offset
     expected = car.total_mass * sc.speed**2 / sc.track_radius  # speed is along the centreline
     total = res.static_contact_forces[:, 2].sum()
     assert abs(total - expected) / expected < CENTRIFUGAL_TOLERANCE, (total, expected)
@@ -120,3 +119,31 @@ def test_curved_without_gravity_static_forces_agree():
     scale = np.abs(ref.static_contact_forces).max()
     assert np.abs(exu.static_contact_forces - ref.static_contact_forces).max() / scale \
         < STATIC_TOLERANCE
+
+
+def test_exudyn_options_name_the_bad_argument():
+    from vbi_exudyn.solvers.exudyn_solver import ExudynOptions
+
+    with pytest.raises(ValueError, match="`bridge` = 'beam'.*`modes` = 0"):
+        ExudynOptions(bridge="beam", modes=0)
+
+
+def test_modal_bridge_is_the_fe_bridge_projected():
+    """Modal matrices: Phi^T M Phi = I, Phi^T K Phi = diag(w^2), D = Phi^T C Phi (Rayleigh:
+    diag(alpha + beta w^2)), and the modal contact row equals the FE row times Phi."""
+    from vbi_exudyn import build_bridge
+    from vbi_exudyn.solvers.exudyn_parts import RailRows, modal_matrices
+
+    fe = build_bridge(table1_bridge(radius=5000.0, elements_per_span=6))
+    phi, K, D = modal_matrices(fe, 12)
+    np.testing.assert_allclose(phi.T @ (fe.M @ phi), np.eye(12), atol=1e-9)
+    np.testing.assert_allclose(phi.T @ (fe.K @ phi), K, rtol=1e-9, atol=1e-6 * K.max())
+    a, b = fe.rayleigh
+    np.testing.assert_allclose(D, np.diag(a + b * np.diag(K)), rtol=1e-8, atol=1e-8 * D.max())
+    rows = RailRows(fe, phi)
+    d = np.array([[0.0, 1.0, 0.0], [0.1, 0.0, 0.995]])
+    e, loc = rows.element_rows(13.3, np.array([[0.4, 0.75], [0.4, 0.0]]), d)
+    idx, r = rows.to_reduced(e, loc)
+    np.testing.assert_allclose(loc @ rows.modal[e], r @ phi[idx], rtol=1e-12, atol=1e-14)
+    with pytest.raises(ValueError, match="`modes`"):
+        modal_matrices(fe, fe.n_dof + 1)

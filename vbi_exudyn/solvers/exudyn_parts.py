@@ -74,6 +74,22 @@ class Track:
         p, ez = self.axis(s)
         return p + np.array([0.0, y, 0.0]) + z * ez
 
+    def frame_points(self, s: float, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`frame` and :meth:`section_point` of several section points (n, 2) at once:
+        (F (3, 3), positions (n, 3)) [m] (the pre-step's per-axle geometry)."""
+        if self.curved:
+            th = s / self.radius
+            sn, cs = math.sin(th), math.cos(th)
+            p = (self.radius * sn, 0.0, 2.0 * self.radius * math.sin(0.5 * th) ** 2)
+        else:
+            sn, cs, p = 0.0, 1.0, (s, 0.0, 0.0)
+        c, k = math.cos(self.cant), math.sin(self.cant)
+        # columns: tangent (cos, 0, sin), n = c e_Y + k e_z, t = -k e_Y + c e_z, e_z = (-sin, 0, cos)
+        F = np.array([[cs, -k * sn, -c * sn], [0.0, c, -k], [sn, k * cs, c * cs]])
+        y, z = points[:, 0], points[:, 1]
+        pos = np.column_stack([p[0] - z * sn, p[1] + y, p[2] + z * cs])
+        return F, pos
+
     def turntable_pose(self, t: float) -> tuple[np.ndarray, float]:
         """Prescribed turntable coordinates at time ``t``: (translation (3,), yaw angle)."""
         if not self.curved:
@@ -101,10 +117,20 @@ class RailRows:
     A deck-section point p = (0, y_r, z_r) of the element's local frame moves by
     ``delta = (u, v, w) + r x p`` with u linear, v and w Hermite, r_x linear, r_y = -w',
     r_z = v' (Euler-Bernoulli kinematics of beam.py).  :meth:`row` returns
-    ``d . delta`` for a global direction d as a row over the bridge's reduced DOFs.
+    ``d . delta`` for a global direction d as a row over the bridge's reduced DOFs;
+    :meth:`element_rows` does all contacts of one axle at once in element-local DOFs, which
+    :meth:`to_reduced` (or ``modal[e]``, the same rows times the mode shapes) maps on.
+
+    Parameters
+    ----------
+    fe
+        The FE bridge.
+    basis
+        Optional (n_dof, n) mode shapes: then ``modal[e]`` (12, n) maps element-local DOFs onto
+        modal coordinates, precomputed once (the pre-step then costs 12 x n per contact).
     """
 
-    def __init__(self, fe) -> None:
+    def __init__(self, fe, basis: np.ndarray | None = None) -> None:
         self.fe = fe
         self.n_B = fe.n_dof
         self._RE = []  # per element: (idx, R_e E_e) mapping reduced DOFs -> local element DOFs
@@ -112,26 +138,61 @@ class RailRows:
             idx, E = fe.element_map(e)
             self._RE.append((idx, beam.rotation(fe.elem_psi[e]) @ E))
         self._R0 = [beam.rotation_3(psi) for psi in fe.elem_psi]
+        self.modal = None if basis is None else [RE @ basis[idx] for idx, RE in self._RE]
+        self._node_s = np.asarray(fe.node_s, dtype=float)
+        self._elem_s = np.asarray(fe.elem_s, dtype=float)
+        self._elem_L = np.asarray(fe.elem_length, dtype=float)
+
+    def locate(self, s: float) -> tuple[int, float]:
+        """``fe.locate`` without its checks (called per axle per step)."""
+        ns = self._node_s
+        if not 0.0 <= s <= ns[-1]:
+            return -1, 0.0
+        e = min(int(np.searchsorted(ns, s, side="right")) - 1, len(self._elem_L) - 1)
+        s0, s1 = self._elem_s[e]
+        return e, (s - s0) / (s1 - s0) * self._elem_L[e]
 
     def local_point_rows(self, x: float, L: float, y_r: float, z_r: float) -> np.ndarray:
         """(3, 12) rows of the local displacement (x, y, z) of point (y_r, z_r) at chord x."""
+        u, v, w, rx, ry, rz = self._kinematic_rows(x, L)
+        return np.vstack([u + ry * z_r - rz * y_r, v - rx * z_r, w + rx * y_r])
+
+    @staticmethod
+    def _kinematic_rows(x: float, L: float):
+        """Rows (12,) of u, v, w, r_x, r_y = -w', r_z = v' at chord x of an element of length L."""
         sh = beam.shape_rows(x, L)
         xi = x / L
         u = np.zeros(12)
         u[0], u[6] = 1.0 - xi, xi
-        v, w, rx = sh[0, beam.V], sh[0, beam.W], sh[0, beam.RX]
-        rz, ry = sh[1, beam.V], -sh[1, beam.W]
-        return np.vstack([u + ry * z_r - rz * y_r, v - rx * z_r, w + rx * y_r])
+        return u, sh[0, beam.V], sh[0, beam.W], sh[0, beam.RX], -sh[1, beam.W], sh[1, beam.V]
+
+    def element_rows(self, s: float, points: np.ndarray, dirs: np.ndarray
+                     ) -> tuple[int, np.ndarray]:
+        """(e, rows (n_c, 12)): ``dirs[k] . delta(points[k])`` at arc ``s`` in the local DOFs of
+        element e; e = -1 when ``s`` is off the deck.  ``points`` (n_c, 2) rail (y_r, z_r) [m],
+        ``dirs`` (n_c, 3) global directions."""
+        e, x = self.locate(s)
+        if e < 0:
+            return -1, np.zeros((len(points), 12))
+        u, v, w, rx, ry, rz = self._kinematic_rows(x, self._elem_L[e])
+        dl = dirs @ self._R0[e].T  # directions in element-local axes (n_c, 3)
+        y, z = points[:, 0:1], points[:, 1:2]
+        rows = (dl[:, 0:1] * (u + ry * z - rz * y) + dl[:, 1:2] * (v - rx * z)
+                + dl[:, 2:3] * (w + rx * y))
+        return e, rows
+
+    def to_reduced(self, e: int, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(idx, rows @ R_e E_e): element-local rows onto the reduced DOFs ``idx``."""
+        idx, RE = self._RE[e]
+        return idx, rows @ RE
 
     def row(self, s: float, y_r: float, z_r: float, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(idx, row): ``d . delta(s) = row @ q_B[idx]``; empty when ``s`` is off the deck."""
-        e, x = self.fe.locate(s)
+        e, rows = self.element_rows(s, np.array([[y_r, z_r]]), np.asarray(d, dtype=float)[None])
         if e < 0:
             return np.zeros(0, dtype=int), np.zeros(0)
-        idx, RE = self._RE[e]
-        dl = self._R0[e] @ d  # direction in element-local axes
-        loc = dl @ self.local_point_rows(x, self.fe.elem_length[e], y_r, z_r)
-        return idx, loc @ RE
+        idx, r = self.to_reduced(e, rows)
+        return idx, r[0]
 
 
 # ------------------------------------------------------------------------------ vehicles

@@ -6,7 +6,9 @@ What is built (docs/exudyn_formulation.md has the derivation and the measurement
   node (its free DOFs), one ``ObjectGenericODE2`` per element (``E^T R^T m R E``, the same for k,
   Rayleigh damping element by element), pier springs as one-node objects.  A matrix-free
   ``ObjectGenericODE2`` over all nodes only hosts the marker of the contact rows (and the
-  moving-force load vector).
+  moving-force load vector).  Or (``ExudynOptions(bridge="modal")``) the ``modes`` lowest
+  mass-normalised FE modes in ONE ``NodeGenericODE2`` / ``ObjectGenericODE2`` (M = I,
+  K = diag(w^2), D = Phi^T C Phi); contact rows are the FE rows times Phi.
 * **Vehicles** -- Exudyn rigid bodies (Euler parameters) at their CGs with the spec's masses
   and inertias, one ``ObjectConnectorRigidBodySpringDamper`` per ``SpringDamper`` of the
   suspension list, gravity as a body load.  Every body is tied by an ``ObjectJointGeneric`` to
@@ -21,7 +23,7 @@ What is built (docs/exudyn_formulation.md has the derivation and the measurement
   part from the FE shape functions at the moving position) and the offsets (the ideal rail
   geometry) are rewritten in a pre-step user function for the END of the step; the contact
   forces are the constraint multipliers.
-* **Integration** -- Exudyn's implicit generalized-alpha (index 3, spectral radius 0.9),
+* **Integration** -- Exudyn's implicit generalized-alpha (index 3, spectral radius 0.6),
   Jacobian refreshed every step.
 * **Initial state** -- a damped pre-run on rigid track of the same curvature, from t = -T_pre
   to 0, with temporary dampers between each body and its track frame (they act on the motion
@@ -64,8 +66,10 @@ DEFAULT_SPECTRAL_RADIUS = 0.6
 #: measured: 10 s and 20 s give contact forces equal to 6e-6 relative (main-job car, R = 5000 m)
 DEFAULT_RELAXATION_TIME = 10.0
 #: [s] time step of the pre-run: only its end state matters, and the implicit scheme's
-#: equilibrium does not depend on the step (high modes are damped by rho_inf, not resolved)
-DEFAULT_RELAXATION_DT = 1e-2
+#: equilibrium does not depend on the step (high modes are damped by rho_inf, not resolved).
+#: Measured (three cars, R = 2500 m, 300 km/h): static wheel loads at 5e-2 differ from those at
+#: 1e-2 by 2.7e-7 of the peak (2e-2: 3.3e-8), for a fifth of the pre-run's cost (5.1 s -> 1.0 s)
+DEFAULT_RELAXATION_DT = 5e-2
 #: [1/s] relaxation dampers, c = rate x mass (rate x inertia for rotations): every underdamped
 #: body mode decays at ~rate/2 and the softest (car lower sway, ~2 rad/s, softened further by
 #: the weight's overturning moment) is not overdamped into a slow creep, which a rate of 8/s
@@ -75,7 +79,7 @@ RELAXATION_RATE = 3.0
 #: ``modes`` lowest mass-normalised FE modes in ONE NodeGenericODE2 / ObjectGenericODE2
 BRIDGE_MODELS = ("fe", "modal")
 #: [-] default number of modes of the modal bridge (docs/exudyn_formulation.md, convergence study)
-DEFAULT_MODES = 20
+DEFAULT_MODES = 40
 #: [-] Newton tolerances: the problem is linear in the bridge and nearly so in the vehicle
 NEWTON_RELATIVE_TOLERANCE = 1e-10
 NEWTON_ABSOLUTE_TOLERANCE = 1e-12
@@ -151,11 +155,18 @@ class _Axle:
         self.rails, self.dirs = rails, dirs  # [(y_r, z_r)], [1 = normal | 2 = lateral]
         self.connector = connector
         self.n_c = len(rails)
+        self.rail_yz = np.array(rails, dtype=float).reshape(self.n_c, 2)
+        self.dir_cols = np.array(dirs, dtype=int)
         self.X0 = np.zeros((self.n_c, 3 * self.n_c))
+        #: flat positions of the X0 blocks: row k holds d_k in columns 3k..3k+2
+        self.x0_rows = np.repeat(np.arange(self.n_c), 3)
+        self.x0_cols = np.arange(3 * self.n_c)
+        self.x0_set = False  # straight track: X0 is constant, written once
+        self.element = -1
+        self.local_rows = np.zeros((self.n_c, 12))
         self.X1 = None
         self.offset_vec = np.zeros(self.n_c)
         self.points_ltg = points_ltg
-        self.rows: list[tuple[np.ndarray, np.ndarray]] = []
 
 
 class ExudynModel:
@@ -176,7 +187,7 @@ class ExudynModel:
         self.n_coord = self.phi.shape[1] if self.modal else self.n_B
         self.track = Track(radius=float(scenario.bridge.radius), cant=scenario.cant_angle,
                            speed=float(scenario.speed) * scenario.deck_arc_ratio)
-        self.rows = RailRows(self.fe)
+        self.rows = RailRows(self.fe, self.phi if self.modal else None)
         self.SC = exu.SystemContainer()
         self.mbs = self.SC.AddSystem()
         self.rigid_track = True
@@ -201,6 +212,8 @@ class ExudynModel:
         self.body_ltg = [np.asarray(sd.GetNodeLTGODE2(b[2]), dtype=int) for b in self.bodies]
         for ax in self.axles:
             ax.lam_ltg = np.asarray(sd.GetObjectLTGAE(ax.connector), dtype=int)
+            ax.x_ltg = np.concatenate([np.asarray(sd.GetNodeLTGODE2(pn), dtype=int)
+                                       for pn in ax.points_ltg])
         self.tie_ltg = [np.asarray(sd.GetObjectLTGAE(o), dtype=int) for o in self.ties]
 
     # ----------------------------------------------------------------- bridge
@@ -285,6 +298,20 @@ class ExudynModel:
             return r_t, Ry @ A, np.cross(tr.omega, r_t - c0)
         return r + np.array([tr.speed * t, 0, 0]), A, np.array([tr.speed, 0, 0])
 
+    def _turntable_motions(self, t: np.ndarray, r: np.ndarray, A: np.ndarray):
+        """:meth:`_turntable_motion` for many times at once: positions (n_t, 3), frames (n_t, 3, 3)."""
+        tr = self.track
+        t = np.asarray(t, dtype=float)
+        if not tr.curved:
+            P = r + np.outer(tr.speed * t, [1.0, 0.0, 0.0])
+            return P, np.broadcast_to(A, (len(t), 3, 3))
+        ang = -tr.speed * t / tr.radius
+        c, sn = np.cos(ang), np.sin(ang)
+        Ry = np.zeros((len(t), 3, 3))
+        Ry[:, 0, 0], Ry[:, 0, 2], Ry[:, 1, 1], Ry[:, 2, 0], Ry[:, 2, 2] = c, sn, 1.0, -sn, c
+        c0 = tr.turntable_origin
+        return c0 + Ry @ (r - c0), Ry @ A
+
     # --------------------------------------------------------------- vehicles
     def _build_vehicle(self, i: int, vd, s_front: float) -> None:
         exu, ii, mbs, tr, sc = self.exu, self.ii, self.mbs, self.track, self.sc
@@ -366,28 +393,31 @@ class ExudynModel:
     # --------------------------------------------------------------- pre-step
     def _update_rows(self, t: float) -> None:
         """Contact rows, offsets and moving loads for time ``t``; returns nothing."""
-        tr, mbs = self.track, self.mbs
+        tr, mbs, rows = self.track, self.mbs, self.rows
         v = tr.speed
         self.t_now = t
         for ax in self.axles:
             s = ax.offset + v * t
-            F = tr.frame(s)
-            ax.X1[:] = 0.0
-            ax.rows = []
-            for k, ((yr, zr), dcol) in enumerate(zip(ax.rails, ax.dirs, strict=True)):
-                d = F[:, dcol]
-                ax.X0[k, 3 * k:3 * k + 3] = d
-                ax.offset_vec[k] = -d @ tr.section_point(s, yr, zr)
-                if not self.rigid_track:
-                    idx, row = self.rows.row(s, yr, zr, d)
-                    if idx.size:
-                        if self.modal:
-                            ax.X1[k] = row @ self.phi[idx]
-                        else:
-                            ax.X1[k, idx] = row
-                    ax.rows.append((idx, row))
-            mbs.SetObjectParameter(ax.connector, "scalingMarker0", ax.X0)
-            mbs.SetObjectParameter(ax.connector, "scalingMarker1", ax.X1)
+            F, P = tr.frame_points(s, ax.rail_yz)
+            D = F[:, ax.dir_cols].T  # (n_c, 3) constraint directions
+            ax.offset_vec[:] = -np.einsum("ij,ij->i", D, P)
+            if tr.curved or not ax.x0_set:
+                ax.X0[ax.x0_rows, ax.x0_cols] = D.ravel()
+                mbs.SetObjectParameter(ax.connector, "scalingMarker0", ax.X0)
+                ax.x0_set = True
+            e = -1
+            if not self.rigid_track:
+                e, ax.local_rows = rows.element_rows(s, ax.rail_yz, D)
+            if e >= 0 or ax.element >= 0:
+                ax.X1[:] = 0.0
+                if e >= 0:
+                    if self.modal:
+                        ax.X1[:] = ax.local_rows @ rows.modal[e]
+                    else:
+                        idx, r = rows.to_reduced(e, ax.local_rows)
+                        ax.X1[:, idx] = r
+                mbs.SetObjectParameter(ax.connector, "scalingMarker1", ax.X1)
+            ax.element = e
             mbs.SetObjectParameter(ax.connector, "offset", ax.offset_vec)
         if self.loads:
             f = np.zeros(self.n_B)
@@ -532,8 +562,7 @@ class ExudynModel:
                 continue
             ax = self.axles[k]
             la = lam[ax.lam_ltg]
-            x = np.concatenate([q[sd.GetNodeLTGODE2(pn)] for pn in ax.points_ltg])
-            x = x + ax.x_ref
+            x = q[ax.x_ltg] + ax.x_ref
             g = ax.X0 @ x - ax.X1 @ qB + ax.offset_vec
             res = max(res, float(np.abs(g).max()))
             if ax.kind == "3d":
@@ -560,10 +589,12 @@ class ExudynModel:
                     out[:, 0] -= P * (row @ X[idx][:, :, 0])
                 continue
             ax = self.axles[k]
-            for c, (idx, row) in enumerate(ax.rows):
-                if not idx.size:
-                    continue
-                infl = np.einsum("k,kpq->pq", row, X[idx])  # (n_p, n_q)
+            if ax.element < 0:
+                continue
+            idx, R = self.rows.to_reduced(ax.element, ax.local_rows)
+            infl_c = np.einsum("ck,kpq->cpq", R, X[idx])  # (n_c, n_p, n_q)
+            for c in range(ax.n_c):
+                infl = infl_c[c]
                 if ax.dirs[c] == 1:
                     fc = f[c] if ax.kind == "3d" else f[0] + f[1]
                     out[:, 0] -= fc * infl[:, 0]
@@ -586,10 +617,7 @@ class ExudynModel:
             G = _ep_G(e)  # (n_t, 3, 4)
             om = 2.0 * np.einsum("tij,tj->ti", G, ed)
             om_d = 2.0 * np.einsum("tij,tj->ti", G, edd)
-            P = np.zeros((len(self.t_out), 3))
-            A = np.zeros((len(self.t_out), 3, 3))
-            for j, tj in enumerate(self.t_out):
-                P[j], A[j], _ = self._turntable_motion(tj, r0, A0)
+            P, A = self._turntable_motions(self.t_out, r0, A0)
             arm = P - c0 if tr.curved else np.zeros_like(P)
             d0 = r - P
             d1 = v - np.cross(w, arm) - (0.0 if tr.curved else np.array([tr.speed, 0, 0]))
@@ -663,7 +691,7 @@ class ExudynModel:
 
 @register_solver
 class ExudynSolver(Solver):
-    """Exudyn multibody formulation with the full FE bridge (module docstring)."""
+    """Exudyn multibody formulation, full FE or modal bridge (module docstring)."""
 
     name = "exudyn"
 
