@@ -129,13 +129,7 @@ def gamma_3d_tilted(*, centre_offset: float, lower_rail_height: float, half_gaug
     return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
 
 
-def vehicle_rows_3d(half_gauge: float, wheel_radius: float) -> np.ndarray:
-    """W_N^Vw and W_T^Vw of one wheelset (Eq. 8) side by side: (3 DOFs [y, z, phi], 3 contacts)."""
-    la, rw = half_gauge, wheel_radius
-    return np.array([[1.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-la, la, -rw]])
-
-
 __all__ = [
     "gamma_3d_tilted", "KIND_3D", "KIND_LOAD", "KIND_VERTICAL", "RailGeometry", "gamma_matrix", "gamma_row",
-    "local_contact_rows", "rail_geometry", "vehicle_rows_3d",
+    "local_contact_rows", "rail_geometry",
 ]

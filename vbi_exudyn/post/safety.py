@@ -12,12 +12,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vbi_exudyn.compare import lowpass
+from vbi_exudyn.compare import FILTER_ORDER, lowpass
 from vbi_exudyn.post import indices
 
 #: [Hz] low-pass applied to contact forces and car-body accelerations before the checks
 #: (EN 14363's filter for wheel-rail forces)
 SAFETY_FILTER_HZ = 20.0
+#: [-] fewest samples the zero-phase filter is applied to (sosfiltfilt pads 3 x its order per
+#: side; shorter histories are checked unfiltered)
+MIN_FILTER_SAMPLES = 9 * FILTER_ORDER
 
 
 @dataclass(frozen=True)
@@ -44,7 +47,7 @@ def safety_checks(result, *, cutoff_hz: float | None = SAFETY_FILTER_HZ) -> list
     t = result.t
     forces = result.contact_forces
     acc = result.carbody_acceleration
-    if cutoff_hz is not None and len(t) > 3 * indices_filter_order():
+    if cutoff_hz is not None and len(t) > MIN_FILTER_SAMPLES:
         forces = lowpass(forces, t, cutoff_hz)
         acc = np.where(np.isfinite(acc), lowpass(np.nan_to_num(acc), t, cutoff_hz), np.nan)
     normal, tang = forces[..., :2], forces[..., 2]
@@ -72,13 +75,6 @@ def safety_checks(result, *, cutoff_hz: float | None = SAFETY_FILTER_HZ) -> list
         out.append(SafetyCheck(f"{name} [m/s^2]", limit, float(a[i, veh]), float(t[i]),
                                f"vehicle {veh}", bool(a[i, veh] <= limit)))
     return out
-
-
-def indices_filter_order() -> int:
-    """Samples the zero-phase filter needs per order (sosfiltfilt's padding)."""
-    from vbi_exudyn.compare import FILTER_ORDER
-
-    return 3 * FILTER_ORDER
 
 
 def print_and_export(name: str, result, out, stem: str) -> None:

@@ -26,15 +26,14 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 
 from vbi_exudyn.assembly import beam
 from vbi_exudyn.assembly.bridge_fe import build_bridge
 from vbi_exudyn.assembly.contact import (
     KIND_3D,
-    gamma_3d_tilted,
     KIND_LOAD,
     KIND_VERTICAL,
+    gamma_3d_tilted,
     gamma_matrix,
     local_contact_rows,
     rail_geometry,
@@ -347,8 +346,3 @@ def _block_diag(blocks: list[np.ndarray], n: int) -> np.ndarray:
         out[i:i + k, i:i + k] = b
         i += k
     return out
-
-
-def sparse_block(a) -> sp.csr_matrix:
-    """CSR copy of a sparse or dense matrix."""
-    return sp.csr_matrix(a)

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import math
+from dataclasses import dataclass
 
 from vbi_exudyn.specs._validate import Problems, as_float_tuple
 from vbi_exudyn.specs.vehicle import Car3D, HalfCar, MovingForce, SprungMass
