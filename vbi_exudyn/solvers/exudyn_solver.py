@@ -496,7 +496,6 @@ class ExudynModel:
         self.t_now = 0.0
         self._record(0.0, initial=True)
         self.static_forces = self.f_out[0].copy()
-        self.ps_out[0] = self._pseudo_static()
         mbs.SetPostStepUserFunction(self._post_step)
         wall = time.perf_counter()
         mbs.SolveDynamic(self._settings(dt=h, t0=0.0, t1=n_steps * h, initial_acc=False))
@@ -515,11 +514,7 @@ class ExudynModel:
         self.br_out = np.zeros((n_out, self.rec.n_p, self.rec.n_q))
         self.body_out = np.zeros((n_out, len(self.bodies), 3, 7))
         self.f_out = np.zeros((n_out, n_w, 3))
-        self.ps_out = np.zeros((n_out, self.rec.n_p, self.rec.n_q))
         self.res_out = np.zeros(n_out)
-        # influence vectors x_p = K^-1 r_p^T of the recorded points (pseudo-static, Sec. 4)
-        R_pts = self.rec.R[: self.rec.n_p * self.rec.n_q].toarray()
-        self.X_infl = np.atleast_2d(self.fe.static(R_pts.T).reshape(self.n_B, -1))
         self.env_min = self.env_max = None
         self.clock = time.perf_counter()
 
@@ -570,37 +565,6 @@ class ExudynModel:
             else:
                 self.f_out[j, w, :2] = 0.5 * la[0]
         self.res_out[j] = res
-        if not initial:
-            self.ps_out[j] = self._pseudo_static()
-
-    def _pseudo_static(self) -> np.ndarray:
-        """Static bridge response at the recorded points to the static wheel forces at their
-        current positions (vertical from normal forces, radial/torsion from tangential ones)."""
-        out = np.zeros((self.rec.n_p, self.rec.n_q))
-        X = self.X_infl.reshape(self.n_B, self.rec.n_p, self.rec.n_q)
-        for w, (kind, k) in enumerate(self.order):
-            f = self.static_forces[w]
-            if kind == "load":
-                _, s0, P = self.loads[k]
-                s = s0 + self.track.speed * self.t_now
-                d = self.track.frame(s)[:, 1]
-                idx, row = self.rows.row(s, *self._load_point, d)
-                if idx.size:
-                    out[:, 0] -= P * (row @ X[idx][:, :, 0])
-                continue
-            ax = self.axles[k]
-            if ax.element < 0:
-                continue
-            idx, R = self.rows.to_reduced(ax.element, ax.local_rows)
-            infl_c = np.einsum("ck,kpq->cpq", R, X[idx])  # (n_c, n_p, n_q)
-            for c in range(ax.n_c):
-                infl = infl_c[c]
-                if ax.dirs[c] == 1:
-                    fc = f[c] if ax.kind == "3d" else f[0] + f[1]
-                    out[:, 0] -= fc * infl[:, 0]
-                else:
-                    out[:, 1:] -= f[2] * infl[:, 1:]
-        return out
 
     # --------------------------------------------------------------- result
     def _vehicle_histories(self, t: np.ndarray):
@@ -647,7 +611,12 @@ class ExudynModel:
         n_p = self.rec.n_p
         emin = {qn: self.env_min[n_p:, k] for k, qn in enumerate(BRIDGE_QUANTITIES)}
         emax = {qn: self.env_max[n_p:, k] for k, qn in enumerate(BRIDGE_QUANTITIES)}
-        ps = {qn: self.ps_out[sl, :, k] for k, qn in enumerate(BRIDGE_QUANTITIES)}
+        # the paper's pseudo-static definition (weight / centrifugal force at the axles'
+        # positions), shared by every formulation so that dimensionless forms agree
+        from vbi_exudyn.solvers.coupled import CoupledModel
+        from vbi_exudyn.solvers.recording import pseudo_static
+
+        ps = pseudo_static(CoupledModel(self.sc), self.rec, t)
         n_v = len(self.vdefs)
         carbody = np.full((len(t), n_v, 2), np.nan)
         for i in range(n_v):
