@@ -1,5 +1,8 @@
 """Steps per second of the Exudyn formulation (full-FE and modal bridge) against condensation.
 
+"exudyn modal jac" is the modal bridge with ``ExudynOptions(jacobian_interval=JACOBIAN_INTERVAL)``
+(modified Newton on a Jacobian up to 9 steps old; outputs within 1e-5 of the default's).
+
 Two cases (targets from issue 3, printed next to each figure), each run by every formulation in
 the same process, one after the other, with the ratio to the condensation solver:
 
@@ -49,11 +52,15 @@ SHORT_DURATION = 0.01
 TRAIN_DURATION, TRAIN_FRONT_START = 0.05, 190.0
 #: --quick: durations [s] of (a) and (b)
 QUICK_MAIN, QUICK_TRAIN = 0.05, 0.02
-#: formulations: (label, solver name, options factory)
-FORMULATIONS = ("condensation", "exudyn fe", "exudyn modal")
+#: steps between Jacobian refreshes of the "jac" variants (ExudynOptions.jacobian_interval;
+#: the default refreshes every step, as issue 3 asks)
+JACOBIAN_INTERVAL = 10
+#: formulations: condensation, Exudyn with the full-FE or modal bridge, and the modal bridge
+#: with the Jacobian refreshed every JACOBIAN_INTERVAL steps
+FORMULATIONS = ("condensation", "exudyn fe", "exudyn modal", "exudyn modal jac")
 #: case (b) runs without the full-FE Exudyn bridge unless ``--only`` asks for it: 7 x 20
 #: elements as 140 ObjectGenericODE2 make it the slowest path by far (minutes for 0.05 s)
-TRAIN_DEFAULT = ("condensation", "exudyn modal")
+TRAIN_DEFAULT = ("condensation", "exudyn modal", "exudyn modal jac")
 
 
 def _options(label: str):
@@ -62,7 +69,9 @@ def _options(label: str):
 
     if label == "condensation":
         return "condensation", SolverOptions(dt=DT)
-    return "exudyn", ExudynOptions(dt=DT, bridge=label.split()[1])
+    words = label.split()
+    interval = JACOBIAN_INTERVAL if words[-1] == "jac" else 1
+    return "exudyn", ExudynOptions(dt=DT, bridge=words[1], jacobian_interval=interval)
 
 
 def _cases(quick: bool):
@@ -130,7 +139,7 @@ def main() -> None:
             ratio = "" if ref is None else f"   1/{ref / rate:.1f} of condensation"
             if label == "condensation":
                 ref = rate
-            print(f"  {label:<14} {rate:9.0f} steps/s (single run with set-up {single:8.0f}), "
+            print(f"  {label:<17} {rate:9.0f} steps/s (single run with set-up {single:8.0f}), "
                   f"{steps} steps, {time.perf_counter() - t0:6.1f} s wall{ratio}", flush=True)
 
 

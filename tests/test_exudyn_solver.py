@@ -124,8 +124,34 @@ def test_curved_without_gravity_static_forces_agree():
 def test_exudyn_options_name_the_bad_argument():
     from vbi_exudyn.solvers.exudyn_solver import ExudynOptions
 
-    with pytest.raises(ValueError, match="`bridge` = 'beam'.*`modes` = 0"):
-        ExudynOptions(bridge="beam", modes=0)
+    with pytest.raises(ValueError, match="`bridge` = 'beam'.*`modes` = 0.*`jacobian_interval` = 0"):
+        ExudynOptions(bridge="beam", modes=0, jacobian_interval=0)
+
+
+#: [-] a Jacobian up to 9 steps old against one refreshed every step, relative to each
+#: quantity's peak.  Modified Newton converges to the same tolerances (relative 1e-10,
+#: absolute 1e-10 m g), so only the converged state's round-off differs: measured over the
+#: whole main-job crossing (modal bridge, intervals 5, 10, 20) 1.0e-5 on contact forces,
+#: < 1e-9 on the deflection and < 3e-9 on car-body accelerations
+JACOBIAN_INTERVAL_TOLERANCE = {"contact": 1e-4, "bridge": 1e-7, "carbody": 1e-7}
+
+
+def test_an_older_jacobian_converges_to_the_same_state():
+    """``jacobian_interval=10`` (fewer Jacobians, more Newton iterations) gives the outputs of
+    the default every-step Jacobian to the Newton tolerance, with every axle on the deck and
+    the rows changing every step (its speed is measured by benchmarks/bench_exudyn.py)."""
+    from vbi_exudyn.solvers.exudyn_solver import ExudynOptions
+
+    sc = Scenario(bridge=table1_bridge(radius=5000.0), train=default_car3d(), speed=kmh(300),
+                  front_start=20.0, duration=0.03)
+    ref = solve(sc, "exudyn", options=ExudynOptions(bridge="modal"))
+    old = solve(sc, "exudyn", options=ExudynOptions(bridge="modal", jacobian_interval=10))
+    assert old.stats.options["jacobian_interval"] == 10
+    for name, a, b in (("contact", old.contact_forces, ref.contact_forces),
+                       ("bridge", old.bridge["vertical"], ref.bridge["vertical"]),
+                       ("carbody", old.carbody_acceleration, ref.carbody_acceleration)):
+        err = np.abs(a - b).max() / np.abs(b).max()
+        assert err < JACOBIAN_INTERVAL_TOLERANCE[name], f"{name}: {err:.2e}"
 
 
 def test_modal_bridge_is_the_fe_bridge_projected():
@@ -142,12 +168,47 @@ def test_modal_bridge_is_the_fe_bridge_projected():
     np.testing.assert_allclose(D, np.diag(a + b * np.diag(K)), rtol=1e-8, atol=1e-8 * D.max())
     rows = RailRows(fe, phi)
     d = np.array([[0.0, 1.0, 0.0], [0.1, 0.0, 0.995]])
-    e, loc = rows.element_rows(13.3, np.array([[0.4, 0.75], [0.4, 0.0]]), d)
+    e, loc = rows.element_rows(np.array([13.3]), np.array([[[0.4, 0.75], [0.4, 0.0]]]), d[None])
+    e, loc = int(e[0]), loc[0]
     idx, r = rows.to_reduced(e, loc)
     np.testing.assert_allclose(loc @ rows.modal[e], r @ phi[idx], rtol=1e-12, atol=1e-14)
     with pytest.raises(ValueError, match="`modes`"):
         modal_matrices(fe, fe.n_dof + 1)
 
+
+
+def test_rail_rows_of_many_axles_are_the_fe_deck_rows():
+    """The pre-step's batched rail rows (one pass over all axles, some off the deck) against
+    the FE model's own interpolation rows (bridge_fe.deck_response_rows, a separate code
+    path): the shear centre moved along global Y is the vertical row, along the element's
+    local z the radial row; a rail point off the centre adds the torsion lever arms."""
+    from vbi_exudyn import build_bridge
+    from vbi_exudyn.assembly import beam
+    from vbi_exudyn.solvers.exudyn_parts import RailRows
+
+    fe = build_bridge(table1_bridge(radius=500.0, elements_per_span=7))
+    rows = RailRows(fe)
+    s = np.array([-2.0, 0.0, 4.1, 13.3, 29.999, 30.0, 31.0])
+    e_ref = [fe.locate(float(x))[0] for x in s]
+    on = [k for k, x in enumerate(s) if 0.0 <= x <= 30.0]
+    lat = np.array([beam.rotation_3(fe.elem_psi[max(e, 0)])[2] for e in e_ref])  # local z
+    dirs = np.stack([np.broadcast_to([0.0, 1.0, 0.0], (len(s), 3)), lat], axis=1)
+    pts = np.zeros((len(s), 2, 2))
+    pts[:, 1] = (0.3, 0.0)  # second row: 0.3 m above the shear centre
+    e, loc = rows.element_rows(s, pts, dirs)
+    np.testing.assert_array_equal(e, [e_ref[k] if k in on else -1 for k in range(len(s))])
+    assert not loc[[k for k in range(len(s)) if k not in on]].any()
+    for k in on:
+        idx, r = rows.to_reduced(int(e[k]), loc[k])
+        for row, quantity in ((r[0], "vertical"), (r[1], "radial")):
+            jdx, ref = fe.deck_response_rows(float(s[k]), quantity)
+            full, full_ref = np.zeros(fe.n_dof), np.zeros(fe.n_dof)
+            np.add.at(full, idx, row)
+            np.add.at(full_ref, jdx, ref)
+            if quantity == "radial":  # a point 0.3 m up moves laterally by +0.3 r_x (r x p)
+                jt, rt = fe.deck_response_rows(float(s[k]), "torsion")
+                np.add.at(full_ref, jt, 0.3 * rt)
+            np.testing.assert_allclose(full, full_ref, rtol=1e-12, atol=1e-12)
 
 #: [-] 2D vehicle on a curve: mean tangential force over the window vs the condensation
 #: solver's prescribed share (m_total v^2/R_t per axle).  The Exudyn value is the ties' lateral

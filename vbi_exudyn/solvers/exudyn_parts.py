@@ -77,20 +77,49 @@ class Track:
     def frame_points(self, s: float, points: np.ndarray, cant: float | None = None
                      ) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`frame` and :meth:`section_point` of several section points (n, 2) at once:
-        (F (3, 3), positions (n, 3)) [m] (the pre-step's per-axle geometry).  ``cant`` [rad]
-        overrides the track's (a hunting wheelset's tilted contact plane, Eq. 18)."""
+        (F (3, 3), positions (n, 3)) [m].  ``cant`` [rad] overrides the track's (a hunting
+        wheelset's tilted contact plane, Eq. 18).  One arc position of :meth:`frames_points`."""
+        F, P = self.frames_points(np.array([float(s)]), np.asarray(points, dtype=float)[None],
+                                  None if cant is None else np.array([float(cant)]))
+        return F[0], P[0]
+
+    def frames_points(self, s: np.ndarray, points: np.ndarray, cant: np.ndarray | None = None
+                      ) -> tuple[np.ndarray, np.ndarray]:
+        """Track frames and section points at many arc positions at once (the pre-step's
+        geometry of every axle in one pass).
+
+        Parameters
+        ----------
+        s
+            [m] (n,) deck arc positions.
+        points
+            [m] (n, m, 2) section points (y, z) relative to the shear centre, per position.
+        cant
+            [rad] None (the track's cant) or (n,) one cant per position.
+
+        Returns
+        -------
+        (F (n, 3, 3) columns [tangent, track normal n, in-plane lateral t], positions (n, m, 3)).
+        """
+        s = np.asarray(s, dtype=float)
         if self.curved:
             th = s / self.radius
-            sn, cs = math.sin(th), math.cos(th)
-            p = (self.radius * sn, 0.0, 2.0 * self.radius * math.sin(0.5 * th) ** 2)
+            sn, cs = np.sin(th), np.cos(th)
+            px, pz = self.radius * sn, 2.0 * self.radius * np.sin(0.5 * th) ** 2
         else:
-            sn, cs, p = 0.0, 1.0, (s, 0.0, 0.0)
-        phi = self.cant if cant is None else cant
-        c, k = math.cos(phi), math.sin(phi)
+            sn, cs, px, pz = np.zeros_like(s), np.ones_like(s), s, np.zeros_like(s)
+        phi = np.full_like(s, self.cant) if cant is None else np.asarray(cant, dtype=float)
+        c, k = np.cos(phi), np.sin(phi)
         # columns: tangent (cos, 0, sin), n = c e_Y + k e_z, t = -k e_Y + c e_z, e_z = (-sin, 0, cos)
-        F = np.array([[cs, -k * sn, -c * sn], [0.0, c, -k], [sn, k * cs, c * cs]])
-        y, z = points[:, 0], points[:, 1]
-        pos = np.column_stack([p[0] - z * sn, p[1] + y, p[2] + z * cs])
+        F = np.empty((s.size, 3, 3))
+        F[:, 0, 0], F[:, 0, 1], F[:, 0, 2] = cs, -k * sn, -c * sn
+        F[:, 1, 0], F[:, 1, 1], F[:, 1, 2] = 0.0, c, -k
+        F[:, 2, 0], F[:, 2, 1], F[:, 2, 2] = sn, k * cs, c * cs
+        y, z = points[..., 0], points[..., 1]
+        pos = np.empty(points.shape[:-1] + (3,))
+        pos[..., 0] = px[:, None] - z * sn[:, None]
+        pos[..., 1] = y
+        pos[..., 2] = pz[:, None] + z * cs[:, None]
         return F, pos
 
     def turntable_pose(self, t: float) -> tuple[np.ndarray, float]:
@@ -140,48 +169,46 @@ class RailRows:
         for e in range(fe.n_elements):
             idx, E = fe.element_map(e)
             self._RE.append((idx, beam.rotation(fe.elem_psi[e]) @ E))
-        self._R0 = [beam.rotation_3(psi) for psi in fe.elem_psi]
-        self.modal = None if basis is None else [RE @ basis[idx] for idx, RE in self._RE]
+        #: (n_el, 3, 3) element rotations R0 (Eq. 16)
+        self._R0 = np.array([beam.rotation_3(psi) for psi in fe.elem_psi])
+        #: (n_el, 12, n) element-local DOFs -> modal coordinates, or None
+        self.modal = None if basis is None else np.array([RE @ basis[idx] for idx, RE in self._RE])
         self._node_s = np.asarray(fe.node_s, dtype=float)
         self._elem_s = np.asarray(fe.elem_s, dtype=float)
         self._elem_L = np.asarray(fe.elem_length, dtype=float)
 
-    def locate(self, s: float) -> tuple[int, float]:
-        """``fe.locate`` without its checks (called per axle per step)."""
+    def locate(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``fe.locate`` of many arc positions without its checks: (element (n,), chord
+        coordinate x (n,) [m]); element -1 (and x = 0) where ``s`` is off the deck."""
+        s = np.asarray(s, dtype=float)
         ns = self._node_s
-        if not 0.0 <= s <= ns[-1]:
-            return -1, 0.0
-        e = min(int(np.searchsorted(ns, s, side="right")) - 1, len(self._elem_L) - 1)
-        s0, s1 = self._elem_s[e]
-        return e, (s - s0) / (s1 - s0) * self._elem_L[e]
+        on = (s >= 0.0) & (s <= ns[-1])
+        e = np.minimum(np.searchsorted(ns, s, side="right") - 1, len(self._elem_L) - 1)
+        e = np.where(on, e, 0)
+        s0, s1 = self._elem_s[e, 0], self._elem_s[e, 1]
+        x = np.where(on, (s - s0) / (s1 - s0) * self._elem_L[e], 0.0)
+        return np.where(on, e, -1), x
 
-    def local_point_rows(self, x: float, L: float, y_r: float, z_r: float) -> np.ndarray:
-        """(3, 12) rows of the local displacement (x, y, z) of point (y_r, z_r) at chord x."""
-        u, v, w, rx, ry, rz = self._kinematic_rows(x, L)
-        return np.vstack([u + ry * z_r - rz * y_r, v - rx * z_r, w + rx * y_r])
-
-    @staticmethod
-    def _kinematic_rows(x: float, L: float):
-        """Rows (12,) of u, v, w, r_x, r_y = -w', r_z = v' at chord x of an element of length L."""
-        sh = beam.shape_rows(x, L)
-        xi = x / L
-        u = np.zeros(12)
-        u[0], u[6] = 1.0 - xi, xi
-        return u, sh[0, beam.V], sh[0, beam.W], sh[0, beam.RX], -sh[1, beam.W], sh[1, beam.V]
-
-    def element_rows(self, s: float, points: np.ndarray, dirs: np.ndarray
-                     ) -> tuple[int, np.ndarray]:
-        """(e, rows (n_c, 12)): ``dirs[k] . delta(points[k])`` at arc ``s`` in the local DOFs of
-        element e; e = -1 when ``s`` is off the deck.  ``points`` (n_c, 2) rail (y_r, z_r) [m],
-        ``dirs`` (n_c, 3) global directions."""
+    def element_rows(self, s: np.ndarray, points: np.ndarray, dirs: np.ndarray
+                     ) -> tuple[np.ndarray, np.ndarray]:
+        """(e (n,), rows (n, n_c, 12)): ``dirs[i, k] . delta(points[i, k])`` at arc ``s[i]`` in
+        the local DOFs of element e[i], for n axles at once; e = -1 (rows 0) where ``s`` is off
+        the deck.  ``points`` (n, n_c, 2) rail (y_r, z_r) [m], ``dirs`` (n, n_c, 3) global
+        directions.  With d the direction in element axes, d . ((u, v, w) + r x (0, y, z)) =
+        d_x (u + r_y z - r_z y) + d_y (v - r_x z) + d_z (w + r_x y): one (n_c, 6) weight
+        matrix per axle times the section's kinematic rows (6, 12)."""
         e, x = self.locate(s)
-        if e < 0:
-            return -1, np.zeros((len(points), 12))
-        u, v, w, rx, ry, rz = self._kinematic_rows(x, self._elem_L[e])
-        dl = dirs @ self._R0[e].T  # directions in element-local axes (n_c, 3)
-        y, z = points[:, 0:1], points[:, 1:2]
-        rows = (dl[:, 0:1] * (u + ry * z - rz * y) + dl[:, 1:2] * (v - rx * z)
-                + dl[:, 2:3] * (w + rx * y))
+        rows = np.zeros(points.shape[:-1] + (12,))
+        on = np.flatnonzero(e >= 0)
+        if on.size == 0:
+            return e, rows
+        eo = e[on]
+        kin = beam.kinematic_rows(x[on], self._elem_L[eo])  # (k, 6, 12)
+        dl = np.matmul(dirs[on], self._R0[eo].transpose(0, 2, 1))  # local directions (k, n_c, 3)
+        y, z = points[on, :, 0], points[on, :, 1]
+        dx, dy, dz = dl[..., 0], dl[..., 1], dl[..., 2]
+        weights = np.stack([dx, dy, dz, dz * y - dy * z, dx * z, -dx * y], axis=-1)
+        rows[on] = np.matmul(weights, kin)
         return e, rows
 
     def to_reduced(self, e: int, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -191,10 +218,11 @@ class RailRows:
 
     def row(self, s: float, y_r: float, z_r: float, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(idx, row): ``d . delta(s) = row @ q_B[idx]``; empty when ``s`` is off the deck."""
-        e, rows = self.element_rows(s, np.array([[y_r, z_r]]), np.asarray(d, dtype=float)[None])
-        if e < 0:
+        e, rows = self.element_rows(np.array([float(s)]), np.array([[[y_r, z_r]]]),
+                                    np.asarray(d, dtype=float)[None, None])
+        if e[0] < 0:
             return np.zeros(0, dtype=int), np.zeros(0)
-        idx, r = self.to_reduced(e, rows)
+        idx, r = self.to_reduced(int(e[0]), rows[0])
         return idx, r[0]
 
 

@@ -91,6 +91,9 @@ RELAXATION_RATE = 3.0
 BRIDGE_MODELS = ("fe", "modal")
 #: [-] default number of modes of the modal bridge (docs/exudyn_formulation.md, convergence study)
 DEFAULT_MODES = 40
+#: [-] default steps between Jacobian refreshes: 1 = every step, the Jacobian of the rows
+#: written for that step (EXUDYN_NOTES pitfall 1)
+DEFAULT_JACOBIAN_INTERVAL = 1
 #: [-] Newton tolerances: the problem is linear in the bridge and nearly so in the vehicle
 NEWTON_RELATIVE_TOLERANCE = 1e-10
 #: [-] absolute Newton tolerance as a fraction of the train's weight m g (g = standard gravity
@@ -130,6 +133,12 @@ class ExudynOptions(SolverOptions):
         Phi^T C Phi of the FE Rayleigh matrix).
     modes
         [-] number of modes of the modal bridge (ignored for "fe").
+    jacobian_interval
+        [-] steps between refreshes of the Newton Jacobian.  1 (default): every step, with
+        the contact rows written for that step.  n > 1: exudyn's modified Newton iterates with
+        a Jacobian up to n - 1 steps old (rows that far behind) to the same tolerances: more
+        iterations per step, fewer Jacobians and factorisations (benchmarks/README.md has the
+        measured trade; tests/test_exudyn_solver.py bounds its effect on the outputs).
     """
 
     spectral_radius: float = DEFAULT_SPECTRAL_RADIUS  #: [-]
@@ -137,6 +146,7 @@ class ExudynOptions(SolverOptions):
     relaxation_dt: float = DEFAULT_RELAXATION_DT  #: [s]
     bridge: str = "fe"  #: [-] "fe" | "modal"
     modes: int = DEFAULT_MODES  #: [-]
+    jacobian_interval: int = DEFAULT_JACOBIAN_INTERVAL  #: [-] steps between Jacobian refreshes
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -151,6 +161,10 @@ class ExudynOptions(SolverOptions):
             problems.append(f"`bridge` = {self.bridge!r}: must be one of {BRIDGE_MODELS}")
         if isinstance(self.modes, bool) or not isinstance(self.modes, int) or self.modes < 1:
             problems.append(f"`modes` = {self.modes!r}: must be a positive integer")
+        ji = self.jacobian_interval
+        if isinstance(ji, bool) or not isinstance(ji, int) or ji < 1:
+            problems.append(f"`jacobian_interval` = {ji!r}: must be an integer >= 1 (1 = refresh "
+                            "the Jacobian every step)")
         if problems:
             raise ValueError("ExudynOptions: " + "; ".join(problems))
 
@@ -181,21 +195,49 @@ class _Axle:
         self.n_c = len(rails)
         self.rail_yz = np.array(rails, dtype=float).reshape(self.n_c, 2)
         self.dir_cols = np.array(dirs, dtype=int)
-        self.X0 = np.zeros((self.n_c, 3 * self.n_c))
-        #: flat positions of the X0 blocks: row k holds d_k in columns 3k..3k+2
-        self.x0_rows = np.repeat(np.arange(self.n_c), 3)
-        self.x0_cols = np.arange(3 * self.n_c)
-        self.x0_set = False  # straight track: X0 is constant, written once
-        self.element = -1
-        self.local_rows = np.zeros((self.n_c, 12))
-        self.X1 = None
-        self.offset_vec = np.zeros(self.n_c)
+        #: rows (X0 wheel side, X1 bridge side) and offsets: views into its _AxleBatch
+        self.X0 = self.X1 = self.offset_vec = None
         self.points_ltg = points_ltg
         #: which rail profile each row follows: 0 = elevation (normal rows), 1 = alignment
         self.profile_kind = self.dir_cols - 1
         #: hunting (Eqs. 27-29) of a 3D wheelset: wavelength [m] (inf = none), phase [rad]
         self.hunt_wavelength, self.hunt_phase = np.inf, 0.0
         self.half_gauge = 0.0
+
+
+class _AxleBatch:
+    """Axles with one contact layout (rows and their directions), their rail data stacked so
+    that the pre-step computes every axle's rows in one pass of numpy calls; each axle's
+    ``X1`` and ``offset_vec`` are views into the batch arrays."""
+
+    def __init__(self, axles: list[_Axle], n_coord: int) -> None:
+        a0 = axles[0]
+        self.axles = axles
+        self.index = np.array([ax.index for ax in axles], dtype=int)  #: positions in model.axles
+        self.out = np.array([ax.out for ax in axles], dtype=int)  #: columns of the force output
+        self.kind, self.n_c = a0.kind, a0.n_c  #: contact kind ("3d" | "vertical"), rows
+        self.dir_cols, self.profile_kind = a0.dir_cols, a0.profile_kind
+        self.offset = np.array([ax.offset for ax in axles])  #: [m] arc behind the front
+        self.rail_yz = np.stack([ax.rail_yz for ax in axles])  #: (g, n_c, 2) [m]
+        self.hunt_wavelength = np.array([ax.hunt_wavelength for ax in axles])  #: [m] inf = none
+        self.hunt_phase = np.array([ax.hunt_phase for ax in axles])  #: [rad]
+        self.half_gauge = np.array([ax.half_gauge for ax in axles])  #: [m]
+        self.hunts = np.flatnonzero(np.isfinite(self.hunt_wavelength))
+        self.X1 = np.zeros((len(axles), self.n_c, n_coord))  #: rows on the bridge coordinates
+        self.off = np.zeros((len(axles), self.n_c))  #: [m] constraint offsets
+        self.D = np.zeros((len(axles), self.n_c, 3))  #: wheel-side directions
+        self.element = np.full(len(axles), -1)  #: element under each axle, -1 = off the deck
+        #: wheel-side rows over the contact point nodes: row c holds d_c in columns 3c..3c+2
+        self.X0 = np.zeros((len(axles), self.n_c, 3 * self.n_c))
+        self.x0_rows, self.x0_cols = np.repeat(np.arange(self.n_c), 3), np.arange(3 * self.n_c)
+        self.x0_set = False  # straight track: X0 is constant, written once
+        self.connectors = [ax.connector for ax in axles]
+        for k, ax in enumerate(axles):
+            ax.X0, ax.X1, ax.offset_vec = self.X0[k], self.X1[k], self.off[k]
+            ax.batch, ax.slot = self, k
+        self.lam_ltg = np.stack([ax.lam_ltg for ax in axles])
+        self.x_ltg = np.stack([ax.x_ltg for ax in axles])
+        self.x_ref = np.stack([ax.x_ref for ax in axles]).reshape(len(axles), self.n_c, 3)
 
 
 class ExudynModel:
@@ -234,6 +276,8 @@ class ExudynModel:
         for i, (vd, front) in enumerate(zip(self.vdefs, scenario.train.front_offsets, strict=True)):
             self._build_vehicle(i, vd, scenario.front_start + front)
         self._setup_excitation(scenario)
+        self.pre_steps = 0  # pre-step calls: the Jacobian is refreshed every jacobian_interval
+        self.jacobian_interval = 1  # the pre-runs refresh it every step; run() sets the option
         self.mbs.SetPreStepUserFunction(self._pre_step)
         self.mbs.Assemble()
         sd = self.mbs.systemData
@@ -246,6 +290,15 @@ class ExudynModel:
             ax.x_ltg = np.concatenate([np.asarray(sd.GetNodeLTGODE2(pn), dtype=int)
                                        for pn in ax.points_ltg])
         self.tie_ltg = [np.asarray(sd.GetObjectLTGAE(o), dtype=int) for o in self.ties]
+        self.body_ltg_all = np.concatenate(self.body_ltg)  # every body's 7 coordinates
+        out_col = {k: w for w, (kind, k) in enumerate(self.order) if kind == "contact"}
+        layouts: dict[tuple, list[_Axle]] = {}
+        for k, ax in enumerate(self.axles):
+            ax.index, ax.out = k, out_col[k]
+            layouts.setdefault((ax.kind, tuple(ax.dirs)), []).append(ax)
+        self.batches = [_AxleBatch(group, self.n_coord) for group in layouts.values()]
+        #: modal bridge: recorder rows times the mode shapes (one dense product per step)
+        self.rec_modal = None
 
     # ----------------------------------------------------------------- bridge
     def _build_bridge(self) -> None:
@@ -417,7 +470,6 @@ class ExudynModel:
                 scalingMarker1=np.zeros((n_c, self.n_coord)), offset=[0.0] * n_c))
             ax = _Axle(i, s_front + c.offset, c.kind, [p[1] for p in pts], [p[2] for p in pts],
                        conn, pnodes)
-            ax.X1 = np.zeros((n_c, self.n_coord))
             ax.x_ref = np.concatenate(x_ref)
             ax.half_gauge, ax.wheel_radius = c.half_gauge, c.wheel_radius
             ax.body_index = body_index
@@ -448,46 +500,63 @@ class ExudynModel:
         """True when rail profiles or hunting move the rails under the wheels."""
         return self.profiles is not None or self.hunting is not None
 
-    def _hunting(self, ax: _Axle, s: float) -> float:
-        """[m] y_H (Eq. 27) of the axle at arc ``s``; 0 without hunting."""
-        if not np.isfinite(ax.hunt_wavelength):
-            return 0.0
-        return self.hunting.amplitude * np.sin(2 * np.pi * s / ax.hunt_wavelength + ax.hunt_phase)
+    def _hunting(self, wavelength: np.ndarray, phase: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """[m] y_H (Eq. 27) of axles with hunting ``wavelength`` (inf = none) and ``phase`` at
+        arcs ``s``, all (g,); 0 where an axle does not hunt."""
+        if self.hunting is None:
+            return np.zeros_like(s)
+        hunts = np.isfinite(wavelength)
+        arg = 2 * np.pi * s / np.where(hunts, wavelength, 1.0) + phase
+        return np.where(hunts, self.hunting.amplitude * np.sin(arg), 0.0)
 
-    def _excitation(self, ax: _Axle, s: float) -> np.ndarray:
-        """(n_c,) [m] how far each contact's wheel point sits beyond the ideal rail along the
-        row's direction: the elevation profile on the normal rows, alignment plus hunting
+    def _excitation(self, b: _AxleBatch, s: np.ndarray) -> np.ndarray:
+        """(g, n_c) [m] how far each contact's wheel point sits beyond the ideal rail along
+        the row's direction: the elevation profile on the normal rows, alignment plus hunting
         y_H on the tangential row (wheel = rail + profile, Sec. 2.4-2.5)."""
-        r = np.zeros(ax.n_c)
+        r = np.zeros((len(s), b.n_c))
+        normal, lateral = b.profile_kind == 0, b.profile_kind == 1
         if self.profiles is not None:
-            kinds = ax.profile_kind
-            r[kinds == 0] = self.profiles.vertical(s)
-            r[kinds == 1] = self.profiles.alignment(s)
+            r[:, normal] = self.profiles.vertical(s)[:, None]
+            r[:, lateral] = self.profiles.alignment(s)[:, None]
         if self.hunting is not None:
-            r[ax.profile_kind == 1] += self._hunting(ax, s)
+            r[:, lateral] += self._hunting(b.hunt_wavelength, b.hunt_phase, s)[:, None]
         return r
 
-    def _rail_frame(self, ax: _Axle, s: float):
-        """(D (n_c, 3), offsets (n_c,)) of the axle's rows at arc ``s`` for the wheel side:
-        d . x_wheel + offset = 0 on the ideal rail shifted by the excitation."""
-        F, P = self.track.frame_points(s, ax.rail_yz)
-        D = F[:, ax.dir_cols].T  # (n_c, 3) constraint directions
-        s_exc = s if self.excitation_time is None else ax.offset + self.track.speed * self.excitation_time
-        return D, -np.einsum("ij,ij->i", D, P) - self._excitation(ax, s_exc)
+    def _rail_frame(self, b: _AxleBatch, s: np.ndarray):
+        """(D (g, n_c, 3), offsets (g, n_c)) of the batch's rows at arcs ``s`` (g,) for the
+        wheel side: d . x_wheel + offset = 0 on the ideal rail shifted by the excitation."""
+        F, P = self.track.frames_points(s, b.rail_yz)
+        D = F[:, :, b.dir_cols].transpose(0, 2, 1)  # constraint directions (g, n_c, 3)
+        s_exc = s if self.excitation_time is None else \
+            b.offset + self.track.speed * self.excitation_time
+        return D, -np.einsum("gij,gij->gi", D, P) - self._excitation(b, s_exc)
 
-    def _bridge_side(self, ax: _Axle, s: float, D: np.ndarray):
-        """Rail points and directions that project the deck's motion (Gamma, Eq. 18): the
-        track's, or for a hunting wheelset the contact plane tilted by phi_h = y_H mu / l_a
-        (Eq. 29), which like the paper's scheme only enters the bridge side."""
-        if not np.isfinite(ax.hunt_wavelength):
-            return ax.rail_yz, D
-        phi = self.track.cant + self._hunting(ax, s) * self.hunting.conicity / ax.half_gauge
+    def _bridge_side(self, b: _AxleBatch, s: np.ndarray, D: np.ndarray):
+        """Rail points (g, n_c, 2) and directions (g, n_c, 3) that project the deck's motion
+        (Gamma, Eq. 18): the track's, or for a hunting wheelset the contact plane tilted by
+        phi_h = y_H mu / l_a (Eq. 29), which like the paper's scheme only enters the bridge
+        side."""
+        if b.hunts.size == 0:
+            return b.rail_yz, D
+        k = b.hunts
+        y_h = self._hunting(b.hunt_wavelength[k], b.hunt_phase[k], s[k])
+        phi = self.track.cant + y_h * self.hunting.conicity / b.half_gauge[k]
         track = self.sc.bridge.track
-        rails = rail_geometry(centre_offset=track.centre_offset, lower_rail_height=track.h,
-                              half_gauge=ax.half_gauge, cant=phi)
-        yz = np.array([rails.right, rails.left, rails.centre], dtype=float)
-        F, _ = self.track.frame_points(s, yz, cant=phi)
-        return yz, F[:, ax.dir_cols].T
+        yz, dirs = b.rail_yz.copy(), D.copy()
+        for kk, ph in zip(k, phi, strict=True):
+            rails = rail_geometry(centre_offset=track.centre_offset, lower_rail_height=track.h,
+                                  half_gauge=b.half_gauge[kk], cant=ph)
+            yz[kk] = (rails.right, rails.left, rails.centre)
+        F, _ = self.track.frames_points(s[k], yz[k], cant=phi)
+        dirs[k] = F[:, :, b.dir_cols].transpose(0, 2, 1)
+        return yz, dirs
+
+    def _axle_rail_frame(self, ax: _Axle, s: float):
+        """:meth:`_rail_frame` of one axle at arc ``s`` (set-up only: its whole batch is
+        evaluated at the same shift)."""
+        b = ax.batch
+        D, off = self._rail_frame(b, b.offset + (s - ax.offset))
+        return D[ax.slot], off[ax.slot]
 
     # --------------------------------------------------------------- pre-step
     def _update_rows(self, t: float) -> None:
@@ -495,27 +564,35 @@ class ExudynModel:
         tr, mbs, rows = self.track, self.mbs, self.rows
         v = tr.speed
         self.t_now = t
-        for ax in self.axles:
-            s = ax.offset + v * t
-            D, ax.offset_vec[:] = self._rail_frame(ax, s)
-            if tr.curved or not ax.x0_set:
-                ax.X0[ax.x0_rows, ax.x0_cols] = D.ravel()
-                mbs.SetObjectParameter(ax.connector, "scalingMarker0", ax.X0)
-                ax.x0_set = True
-            e = -1
-            if not self.rigid_track:
-                e, ax.local_rows = rows.element_rows(s, *self._bridge_side(ax, s, D))
-            if e >= 0 or ax.element >= 0:
-                ax.X1[:] = 0.0
-                if e >= 0:
-                    if self.modal:
-                        ax.X1[:] = ax.local_rows @ rows.modal[e]
-                    else:
-                        idx, r = rows.to_reduced(e, ax.local_rows)
-                        ax.X1[:, idx] = r
-                mbs.SetObjectParameter(ax.connector, "scalingMarker1", ax.X1)
-            ax.element = e
-            mbs.SetObjectParameter(ax.connector, "offset", ax.offset_vec)
+        set_parameter = mbs.SetObjectParameter
+        for b in self.batches:
+            s = b.offset + v * t
+            b.D[:], b.off[:] = self._rail_frame(b, s)
+            write_x0 = tr.curved or not b.x0_set
+            if write_x0:
+                b.X0[:, b.x0_rows, b.x0_cols] = b.D.reshape(len(s), -1)
+                b.x0_set = True
+            if self.rigid_track:
+                e = np.full(len(s), -1)
+            else:
+                e, local = rows.element_rows(s, *self._bridge_side(b, s, b.D))
+            on = e >= 0
+            write_x1 = on | (b.element >= 0)  # on the deck, or just left it (rows -> 0)
+            b.X1[write_x1] = 0.0
+            if on.any():
+                if self.modal:
+                    b.X1[on] = np.matmul(local[on], rows.modal[e[on]])
+                else:
+                    for k in np.flatnonzero(on):
+                        idx, r = rows.to_reduced(e[k], local[k])
+                        b.X1[k][:, idx] = r
+            for k, conn in enumerate(b.connectors):
+                if write_x0:
+                    set_parameter(conn, "scalingMarker0", b.X0[k])
+                if write_x1[k]:
+                    set_parameter(conn, "scalingMarker1", b.X1[k])
+                set_parameter(conn, "offset", b.off[k])
+            b.element[:] = e
         if self.loads:
             f = np.zeros(self.n_B)
             if not self.rigid_track:
@@ -533,7 +610,9 @@ class ExudynModel:
 
     def _pre_step(self, mbs, t):
         self._update_rows(t - self.t_shift)
-        mbs.solverSignalJacobianUpdate = True
+        self.pre_steps += 1
+        if self.pre_steps % self.jacobian_interval == 0:
+            mbs.solverSignalJacobianUpdate = True
         return True
 
     @property
@@ -559,7 +638,7 @@ class ExudynModel:
         ga.computeInitialAccelerations = initial_acc
         nw = ti.newton
         nw.useModifiedNewton = True
-        nw.modifiedNewtonJacUpdatePerStep = True
+        nw.modifiedNewtonJacUpdatePerStep = self.jacobian_interval == 1
         nw.relativeTolerance = NEWTON_RELATIVE_TOLERANCE
         nw.absoluteTolerance = NEWTON_ABSOLUTE_FRACTION * STANDARD_GRAVITY * self.train_mass
         ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
@@ -594,10 +673,12 @@ class ExudynModel:
         self._record(0.0, initial=True)
         self.static_forces = self.f_out[0].copy()
         mbs.SetPostStepUserFunction(self._post_step)
+        self.jacobian_interval = opt.jacobian_interval
         wall = time.perf_counter()
         mbs.SolveDynamic(self._settings(dt=h, t0=0.0, t1=n_steps * h,
                                         initial_acc=self.excited or sudden))
         wall = time.perf_counter() - wall
+        self.jacobian_interval = 1
         mbs.SetPostStepUserFunction(0)
         return self._result(solver_name, n_steps, wall)
 
@@ -661,7 +742,7 @@ class ExudynModel:
         The pre-run leaves the wheels on the rails as they lie at t = 0 but at rest relative
         to the track; moving along the profile they must also follow its slope (g' = 0).  For
         each axle the rate of its rows is measured by central differences of Exudyn's own row
-        geometry (``_rail_frame``) and cancelled with the wheelset's free velocities (its
+        geometry (``_axle_rail_frame``) and cancelled with the wheelset's free velocities (its
         track-frame translations and roll), the contact point nodes moving with the wheel.
         """
         sd, v = self.mbs.systemData, self.track.speed
@@ -678,8 +759,8 @@ class ExudynModel:
 
             def rate(vel, ax=ax, x_p=x_p):
                 s = ax.offset
-                Dp, op = self._rail_frame(ax, s + v * eps)
-                Dm, om = self._rail_frame(ax, s - v * eps)
+                Dp, op = self._axle_rail_frame(ax, s + v * eps)
+                Dm, om = self._axle_rail_frame(ax, s - v * eps)
                 gp = np.einsum("ij,ij->i", Dp, x_p + eps * vel) + op
                 gm = np.einsum("ij,ij->i", Dm, x_p - eps * vel) + om
                 return (gp - gm) / (2 * eps)
@@ -737,7 +818,12 @@ class ExudynModel:
         sd = self.mbs.systemData
         q = np.asarray(sd.GetODE2Coordinates())
         qB = q[self.bridge_ltg]  # exudyn's bridge coordinates (FE DOFs or modal)
-        vals = self.rec.read(self.phi @ qB if self.modal else qB)
+        if self.modal:
+            if self.rec_modal is None:  # the recorder's rows on the modal coordinates
+                self.rec_modal = np.asarray(self.rec.R @ self.phi)
+            vals = (self.rec_modal @ qB).reshape(-1, self.rec.n_q)
+        else:
+            vals = self.rec.read(qB)
         if self.env_min is None:
             self.env_min, self.env_max = vals.copy(), vals.copy()
         else:
@@ -752,23 +838,24 @@ class ExudynModel:
         lam = np.asarray(sd.GetAECoordinates())
         self.t_out[j] = t
         self.br_out[j] = vals[: self.rec.n_p]
-        for b, ltg in enumerate(self.body_ltg):
-            self.body_out[j, b] = q[ltg], q_t[ltg], q_tt[ltg]
-        res = 0.0
+        bl, n_b = self.body_ltg_all, len(self.bodies)
+        out = self.body_out[j]
+        out[:, 0], out[:, 1], out[:, 2] = (x[bl].reshape(n_b, 7) for x in (q, q_t, q_tt))
         for w, (kind, k) in enumerate(self.order):
             if kind == "load":
                 self.f_out[j, w, :2] = 0.5 * self.loads[k][2]
-                continue
-            ax = self.axles[k]
-            la = lam[ax.lam_ltg]
-            x = q[ax.x_ltg] + ax.x_ref
-            g = ax.X0 @ x - ax.X1 @ qB + ax.offset_vec
+        res = 0.0
+        for b in self.batches:
+            la = lam[b.lam_ltg]  # (g, n_c)
+            x = q[b.x_ltg].reshape(b.x_ref.shape) + b.x_ref  # contact points (g, n_c, 3)
+            g = np.einsum("gij,gij->gi", b.D, x) + b.off - b.X1 @ qB
             res = max(res, float(np.abs(g).max()))
-            if ax.kind == "3d":
-                self.f_out[j, w] = la
+            if b.kind == "3d":
+                self.f_out[j, b.out] = la
             else:
-                self.f_out[j, w, :2] = 0.5 * la[0]
-                self.f_out[j, w, 2] = self._lateral_share(ax.vehicle, lam)
+                self.f_out[j, b.out, :2] = 0.5 * la
+                for ax in b.axles:
+                    self.f_out[j, ax.out, 2] = self._lateral_share(ax.vehicle, lam)
         self.res_out[j] = res
 
     def _lateral_share(self, vehicle: int, lam: np.ndarray) -> float:
@@ -860,6 +947,7 @@ class ExudynModel:
                                   "relaxation_dt": self.opt.relaxation_dt,
                                   "bridge": self.opt.bridge,
                                   "modes": self.opt.modes if self.modal else None,
+                                  "jacobian_interval": self.opt.jacobian_interval,
                                   "integrator": "exudyn generalized-alpha, index 3",
                                   "steps_per_second_integration": n_steps / wall if wall else 0.0})
         return Result(
