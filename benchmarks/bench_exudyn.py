@@ -49,7 +49,7 @@ SPEED_KMH = 300.0
 #: [s] short run whose wall time is subtracted (its set-up cancels)
 SHORT_DURATION = 0.01
 #: [s] timed window of case (b), and the front axle position at its start [m]
-TRAIN_DURATION, TRAIN_FRONT_START = 0.05, 190.0
+TRAIN_DURATION, TRAIN_FRONT_START = 0.1, 190.0
 #: --quick: durations [s] of (a) and (b)
 QUICK_MAIN, QUICK_TRAIN = 0.05, 0.02
 #: steps between Jacobian refreshes of the "jac" variants (ExudynOptions.jacobian_interval;

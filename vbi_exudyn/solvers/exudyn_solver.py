@@ -290,7 +290,8 @@ class ExudynModel:
             ax.x_ltg = np.concatenate([np.asarray(sd.GetNodeLTGODE2(pn), dtype=int)
                                        for pn in ax.points_ltg])
         self.tie_ltg = [np.asarray(sd.GetObjectLTGAE(o), dtype=int) for o in self.ties]
-        self.body_ltg_all = np.concatenate(self.body_ltg)  # every body's 7 coordinates
+        #: every body's 7 coordinates (none for moving forces)
+        self.body_ltg_all = np.concatenate(self.body_ltg) if self.body_ltg else np.zeros(0, int)
         out_col = {k: w for w, (kind, k) in enumerate(self.order) if kind == "contact"}
         layouts: dict[tuple, list[_Axle]] = {}
         for k, ax in enumerate(self.axles):
