@@ -19,7 +19,9 @@ model building, the modal analysis (modal bridge), the damped 10 s pre-run to th
 equilibrium (1000 steps of 1e-2 s), the main integration with its pre-step (contact rows) and
 post-step (recording) user functions, and building the Result.  Every case is run twice, a short
 (SHORT_DURATION) and a long run, and the rate is the difference of steps over the difference of
-wall times: constant set-up (the pre-run included) cancels, per-step work stays in.  The
+wall times: constant set-up (the pre-run included) cancels, per-step work stays in.  A first
+short run before them is discarded (warm-up): on case (b) the first call's one-time costs made
+the condensation figure 29,067 steps/s instead of ~1,000.  The
 single-run figure (set-up included) is printed too.
 
 Usage::
@@ -108,7 +110,9 @@ def _rate(scenario, label: str) -> tuple[float, float, int]:
     from vbi_exudyn import solve
 
     name, opt = _options(label)
-    short = solve(replace(scenario, duration=SHORT_DURATION), name, options=opt)
+    short_sc = replace(scenario, duration=SHORT_DURATION)
+    solve(short_sc, name, options=opt)  # warm-up: first-call costs (imports, caches) stay out
+    short = solve(short_sc, name, options=opt)
     long = solve(scenario, name, options=opt)
     dn = long.stats.steps - short.stats.steps
     dw = long.stats.wall_time - short.stats.wall_time
