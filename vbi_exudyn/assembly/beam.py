@@ -114,7 +114,7 @@ def _hermite(xi: np.ndarray, L: float) -> np.ndarray:
     return np.array([h0, h1, h2])
 
 
-def shape_rows(x: float | np.ndarray, L: float) -> np.ndarray:
+def shape_rows(x: float | np.ndarray, L: float | np.ndarray) -> np.ndarray:
     """Interpolation rows of the element at local coordinate ``x`` (Eq. 17: N_v, N_h, N_phi).
 
     Parameters
@@ -122,7 +122,7 @@ def shape_rows(x: float | np.ndarray, L: float) -> np.ndarray:
     x
         [m] local chord coordinate(s) in [0, L]; scalar or array of shape (n,).
     L
-        [m] element length.
+        [m] element length; with an array ``x`` also one length per entry, (n,).
 
     Returns
     -------
@@ -154,15 +154,12 @@ def kinematic_rows(x: np.ndarray, L: np.ndarray) -> np.ndarray:
     (u, v, w) + r x (0, y, z)."""
     x = np.asarray(x, dtype=float)
     L = np.broadcast_to(np.asarray(L, dtype=float), x.shape)
+    sh = shape_rows(x, L)  # (n, order, quantity, 12)
     xi = x / L
-    h = _hermite(xi, L)  # (3 orders, 4 functions, n)
     out = np.zeros((x.size, 6, 12))
     out[:, 0, 0], out[:, 0, 6] = 1.0 - xi, xi
-    out[:, 1, _V_PLANE] = h[0].T
-    out[:, 2, _W_PLANE] = h[0].T * _W_SIGN
-    out[:, 3, _TORSION[0]], out[:, 3, _TORSION[1]] = 1.0 - xi, xi
-    out[:, 4, _W_PLANE] = -h[1].T * _W_SIGN
-    out[:, 5, _V_PLANE] = h[1].T
+    out[:, 1:4] = sh[:, 0]  # v, w, r_x
+    out[:, 4], out[:, 5] = -sh[:, 1, W], sh[:, 1, V]
     return out
 
 

@@ -40,6 +40,7 @@ What is built (docs/exudyn_formulation.md has the derivation and the measurement
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import sys
 import time
@@ -213,7 +214,6 @@ class _AxleBatch:
     def __init__(self, axles: list[_Axle], n_coord: int) -> None:
         a0 = axles[0]
         self.axles = axles
-        self.index = np.array([ax.index for ax in axles], dtype=int)  #: positions in model.axles
         self.out = np.array([ax.out for ax in axles], dtype=int)  #: columns of the force output
         self.kind, self.n_c = a0.kind, a0.n_c  #: contact kind ("3d" | "vertical"), rows
         self.dir_cols, self.profile_kind = a0.dir_cols, a0.profile_kind
@@ -295,11 +295,9 @@ class ExudynModel:
         out_col = {k: w for w, (kind, k) in enumerate(self.order) if kind == "contact"}
         layouts: dict[tuple, list[_Axle]] = {}
         for k, ax in enumerate(self.axles):
-            ax.index, ax.out = k, out_col[k]
+            ax.out = out_col[k]
             layouts.setdefault((ax.kind, tuple(ax.dirs)), []).append(ax)
         self.batches = [_AxleBatch(group, self.n_coord) for group in layouts.values()]
-        #: modal bridge: recorder rows times the mode shapes (one dense product per step)
-        self.rec_modal = None
 
     # ----------------------------------------------------------------- bridge
     def _build_bridge(self) -> None:
@@ -616,10 +614,9 @@ class ExudynModel:
             mbs.solverSignalJacobianUpdate = True
         return True
 
-    @property
+    @functools.cached_property
     def _load_point(self):
-        from vbi_exudyn.assembly.contact import rail_geometry
-
+        """[m] (y, z) of a moving force's point: the track centreline at rail-head height."""
         track = self.sc.bridge.track
         return rail_geometry(centre_offset=track.centre_offset, lower_rail_height=track.h,
                              half_gauge=0.0, cant=self.track.cant).centre
@@ -792,6 +789,8 @@ class ExudynModel:
     def _start_recording(self, n_steps: int) -> None:
         points = self.output.points or default_points(self.sc.bridge)
         self.rec = BridgeRecorder(self.fe, points)
+        #: modal bridge: the recorder's rows on the modal coordinates (one product per step)
+        self.rec_modal = np.asarray(self.rec.R @ self.phi) if self.modal else None
         self.every = self.output.every
         n_out = n_steps // self.every + 1
         self.n_steps, self.step, self.j_out = n_steps, 0, 0
@@ -800,6 +799,9 @@ class ExudynModel:
         self.br_out = np.zeros((n_out, self.rec.n_p, self.rec.n_q))
         self.body_out = np.zeros((n_out, len(self.bodies), 3, 7))
         self.f_out = np.zeros((n_out, n_w, 3))
+        for w, (kind, k) in enumerate(self.order):
+            if kind == "load":  # a moving force's wheel loads are its constant load
+                self.f_out[:, w, :2] = 0.5 * self.loads[k][2]
         self.res_out = np.zeros(n_out)
         self.env_min = self.env_max = None
         self.clock = time.perf_counter()
@@ -820,8 +822,6 @@ class ExudynModel:
         q = np.asarray(sd.GetODE2Coordinates())
         qB = q[self.bridge_ltg]  # exudyn's bridge coordinates (FE DOFs or modal)
         if self.modal:
-            if self.rec_modal is None:  # the recorder's rows on the modal coordinates
-                self.rec_modal = np.asarray(self.rec.R @ self.phi)
             vals = (self.rec_modal @ qB).reshape(-1, self.rec.n_q)
         else:
             vals = self.rec.read(qB)
@@ -842,9 +842,6 @@ class ExudynModel:
         bl, n_b = self.body_ltg_all, len(self.bodies)
         out = self.body_out[j]
         out[:, 0], out[:, 1], out[:, 2] = (x[bl].reshape(n_b, 7) for x in (q, q_t, q_tt))
-        for w, (kind, k) in enumerate(self.order):
-            if kind == "load":
-                self.f_out[j, w, :2] = 0.5 * self.loads[k][2]
         res = 0.0
         for b in self.batches:
             la = lam[b.lam_ltg]  # (g, n_c)
