@@ -27,6 +27,9 @@ TABLE_DIGITS = 1e-3
 #: [-] mode families: the FE's Euler-Bernoulli modes against the closed forms at 160 elements
 #: (Hermite bending h^4, linear torsion and axial rods h^2: < 1e-4 on the first six)
 FE_CONVERGED = 1e-4
+#: [-] the Timoshenko series' static shear part after TIMOSHENKO_SERIES_MODES terms (its tail
+#: falls as 1/N: measured 1.8e-3 short at 400)
+SHEAR_SERIES_TAIL = 5e-3
 #: [m] the coarse mesh of the mesher test (1885 nodes: ~15 s)
 COARSE_MAXH = 2.0
 #: [-] the FFRF deck's first vertical and axial modes against the solid's closed forms on the
@@ -121,3 +124,30 @@ def test_ffrf_deck_on_a_coarse_mesh():
         first = modes.of(family)[0]
         assert first / solid.closed_forms(1)[family] - 1.0 == pytest.approx(
             0.0, abs=COARSE_TO_CLOSED_FORM)
+
+
+def test_timoshenko_moving_force_tends_to_fryba():
+    """With a stiff shear and a tiny rotary inertia the series is Fryba's Euler-Bernoulli one;
+    with the solid's own, its quasi-static peak grows by the shear flexibility of a midspan
+    point load, 12 E I / (k G A L^2) (3.8 % here)."""
+    from vbi_exudyn.validation.references import fryba_moving_force
+
+    sec = table1_section()
+    solid = fd.equivalent_solid(sec)
+    stiff = fd.SolidDeck(length=solid.length, height=solid.height * 1e-3,
+                         width=solid.width, E=solid.E * 1e9, density=solid.density * 1e3,
+                         nu=solid.nu, section=sec)  # same E I and m, r -> 0, k G A -> huge
+    v, t = 83.3, np.linspace(0.0, 0.5, 251)
+    want = fryba_moving_force(t, P=1e5, v=v, L=solid.length, EI=sec.E * sec.Iz,
+                              mu=sec.mass_per_length, n_modes=100)
+    got = fd.timoshenko_moving_force(t, stiff, load=1e5, speed=v, n_modes=100)
+    assert np.max(np.abs(got - want)) < 1e-4 * np.max(np.abs(want))
+    slow = 0.05  # [m/s] quasi-static (v / (2 f1 L) = 2e-4): the static midspan deflection
+    t_mid = np.array([solid.length / 2 / slow])
+    eb = fryba_moving_force(t_mid, P=1e5, v=slow, L=solid.length, EI=sec.E * sec.Iz,
+                            mu=sec.mass_per_length)[0]
+    shear = 12 * solid.E * solid.Iz / (fd.cowper_shear_coefficient(solid.nu) * solid.G
+                                       * solid.area * solid.length**2)
+    timo = fd.timoshenko_moving_force(t_mid, solid, load=1e5, speed=slow)[0]
+    # the series' tail after 400 modes: 7e-5 of the deflection, 2e-3 of the shear part
+    assert timo / eb - 1.0 == pytest.approx(shear, rel=SHEAR_SERIES_TAIL)

@@ -20,6 +20,11 @@ the FE reference takes the solid's G J: :meth:`SolidDeck.fe_section`), and the c
 shear deformation, rotary inertia, warping and section distortion, which the Euler-Bernoulli
 FE does not have.
 
+Measured (maxh 1.0 m, averaged faces; docs/exudyn_formulation.md "FFRF deck"): against the FE
+-1.96e-2 on the first vertical mode, -0.151 on the first lateral, -0.358 on the second lateral
+(the worst of the first ten); against the solid's own closed forms 1e-3 .. 1.2e-2 in bending.
+The deck is not an Euler-Bernoulli beam, so the FFRF deck is not shipped as a bridge option.
+
 Needs the netgen/NGsolve mesher, which is not a dependency of the package (the FFRF deck did
 not earn its place, docs/exudyn_formulation.md): ``pip install ngsolve`` (about 80 MB of
 wheels, 260 MB installed), into a virtual environment of its own if you like.  Without it the
@@ -28,6 +33,7 @@ raise an ImportError that says what to install.  Run::
 
     PYTHONPATH=$PWD python -m vbi_exudyn.validation.ffrf_deck            # the study
     PYTHONPATH=$PWD python -m vbi_exudyn.validation.ffrf_deck --maxh 2   # one mesh
+    PYTHONPATH=$PWD python -m vbi_exudyn.validation.ffrf_deck --crossing --maxh 2 --faces averaged
 """
 
 from __future__ import annotations
@@ -88,21 +94,32 @@ def cowper_shear_coefficient(nu: float) -> float:
     return 10.0 * (1.0 + nu) / (12.0 + 11.0 * nu)
 
 
-def timoshenko_simply_supported(n: int, length: float, E: float, G: float, k: float,
-                                rho: float, area: float, inertia: float) -> float:
-    """[Hz] bending frequency of mode ``n`` of a simply supported Timoshenko beam.
+def timoshenko_modes(n: int, length: float, E: float, G: float, k: float, rho: float,
+                     area: float, inertia: float) -> tuple[tuple[float, float], ...]:
+    """((omega [rad/s], Psi / W [1/m]) of the bending branch, the same of the shear branch) of
+    wave number ``n`` of a simply supported Timoshenko beam.
 
     With w = W sin(a x), psi = Psi cos(a x), a = n pi / L, the two equations give
     det([[k G A a^2 - rho A w^2, -k G A a], [-k G A a, E I a^2 + k G A - rho I w^2]]) = 0,
-    a quadratic in w^2 whose lower root is the bending mode (Han, Benaroya & Wei, J. Sound
-    Vib. 225 (1999) 935, Sec. 5)."""
+    a quadratic in w^2 whose lower root is the bending mode and whose upper root is the
+    second (shear) spectrum (Han, Benaroya & Wei, J. Sound Vib. 225 (1999) 935, Sec. 5); the
+    first row gives Psi / W."""
     a = n * math.pi / length
     kga = k * G * area
     c2 = rho * area * rho * inertia
     c1 = -(rho * area * (E * inertia * a**2 + kga) + rho * inertia * kga * a**2)
     c0 = kga * E * inertia * a**4  # k G A a^2 (E I a^2 + k G A) - (k G A a)^2, cancelled
-    w2 = 2.0 * c0 / (-c1 + math.sqrt(c1 * c1 - 4.0 * c2 * c0))  # the lower root, no cancellation
-    return math.sqrt(w2) / (2.0 * math.pi)
+    low = 2.0 * c0 / (-c1 + math.sqrt(c1 * c1 - 4.0 * c2 * c0))  # no cancellation
+    high = c0 / (c2 * low)  # the product of the roots is c0 / c2
+    return tuple((math.sqrt(w2), (kga * a**2 - rho * area * w2) / (kga * a))
+                 for w2 in (low, high))
+
+
+def timoshenko_simply_supported(n: int, length: float, E: float, G: float, k: float,
+                                rho: float, area: float, inertia: float) -> float:
+    """[Hz] bending frequency of mode ``n`` of a simply supported Timoshenko beam
+    (:func:`timoshenko_modes`, the bending branch)."""
+    return timoshenko_modes(n, length, E, G, k, rho, area, inertia)[0][0] / (2.0 * math.pi)
 
 
 def euler_bernoulli_simply_supported(n: int, length: float, EI: float, m: float) -> float:
@@ -180,6 +197,46 @@ def equivalent_solid(section, length: float = SPAN) -> SolidDeck:
     nu = section.nu if section.nu is not None else section.E / (2.0 * section.G) - 1.0
     return SolidDeck(length=length, height=h, width=b, E=section.E * section.A / (b * h),
                      density=section.mass_per_length / (b * h), nu=nu, section=section)
+
+
+#: [-] modal damping ratios of the Timoshenko series are capped below 1 (the closed form's
+#: underdamped response): Rayleigh's beta w / 2 passes 1 above ~740 Hz, where the modes answer
+#: quasi-statically either way
+MAX_MODAL_DAMPING = 0.99
+#: [-] modes of the Timoshenko moving-force series: the shear part of a point load's deflection
+#: converges as 1/n^2 (a kink), so N terms leave ~ 1/N of it (3.8 % of the deflection here):
+#: 400 leave < 1e-4
+TIMOSHENKO_SERIES_MODES = 400
+
+
+def timoshenko_moving_force(t: np.ndarray, solid: SolidDeck, *, load: float, speed: float,
+                            rayleigh: tuple[float, float] = (0.0, 0.0),
+                            n_modes: int = TIMOSHENKO_SERIES_MODES) -> np.ndarray:
+    """[m] midspan deflection (+ up) of the solid's simply supported Timoshenko beam (vertical
+    bending, Cowper's k, full rotary inertia) under a force ``load`` [N] crossing at
+    ``speed`` [m/s] from t = 0, Rayleigh damping (alpha, beta) at each mode's own frequency.
+
+    Fryba's modal series (validation/references.py, ``fryba_moving_force``) over both
+    Timoshenko spectra (bending and shear branch: the shear branch carries part of the static
+    shear deflection), each mode with its frequency and generalized mass rho A + rho I
+    (Psi / W)^2 per length for W = 1: the force works on W only."""
+    from vbi_exudyn.validation.references import _moving_force_modal
+
+    k = cowper_shear_coefficient(solid.nu)
+    rho, A, Iz, L = solid.density, solid.area, solid.Iz, solid.length
+    modes = [timoshenko_modes(n, L, solid.E, solid.G, k, rho, A, Iz)
+             for n in range(1, n_modes + 1)]
+    shape = np.sin(np.arange(1, n_modes + 1) * math.pi / 2.0)
+    alpha, beta = rayleigh
+    w = np.zeros(np.shape(t))
+    for branch in (0, 1):
+        omega = np.array([m[branch][0] for m in modes])
+        mass = np.array([rho * A + rho * Iz * m[branch][1] ** 2 for m in modes])  # [kg/m]
+        zeta = np.minimum(alpha / (2.0 * omega) + beta * omega / 2.0, MAX_MODAL_DAMPING)
+        q = _moving_force_modal(np.asarray(t, dtype=float), v=speed, L=L, omega=omega,
+                                zeta=zeta)
+        w -= (2.0 * load / L) * (q @ (shape / mass))
+    return w
 
 
 # ============================================================================== the FE reference
@@ -496,9 +553,9 @@ def moving_force_crossing(deck: MeshedDeck, *, load: float, speed: float, dt: fl
     settings.timeIntegration.endTime = duration
     settings.timeIntegration.generalizedAlpha.spectralRadius = SPECTRAL_RADIUS
     settings.timeIntegration.verboseMode = 0
-    settings.solutionSettings.writeSolutionToFile = False
-    settings.solutionSettings.sensorsWritePeriod = dt
-    settings.displayComputationTime = False
+    settings.solution.file.write = False
+    settings.solution.sensors.writePeriod = dt
+    settings.show.computationTime = False
     t1 = time.perf_counter()
     mbs.SolveDynamic(settings)
     t2 = time.perf_counter()
@@ -568,6 +625,57 @@ def study(maxh: float, *, cb_modes: int = CRAIG_BAMPTON_MODES, faces: str = "ave
             "modes": modes, "table1": table1, "deck": deck}
 
 
+#: [N] the crossing's force (the Fryba cases of tests/test_exudyn_references.py)
+CROSSING_LOAD = 150e3
+#: [m/s] the crossings: 300 km/h (speed parameter v / (2 f1 L) = 0.35) and quasi-static
+CROSSING_SPEEDS = (300.0 / 3.6, 10.0)
+#: [s] their steps: the package's Fryba cases' 2e-4 at speed, 1e-3 quasi-static (3200 steps)
+CROSSING_STEPS = (2e-4, 1e-3)
+#: [s] free vibration after the force has left
+CROSSING_TAIL = 0.2
+
+
+def crossing_study(maxh: float, speed: float, dt: float, *, faces: str = "averaged") -> dict:
+    """The moving force over the FFRF deck against the condensation solver on the package's FE
+    (table1_bridge straight, its Rayleigh damping in both): midspan deflection, raw."""
+    from vbi_exudyn import MovingForce, Scenario, SolverOptions, solve, table1_bridge, table1_section
+    from vbi_exudyn.assembly.bridge_fe import build_bridge
+
+    bridge = table1_bridge(radius=math.inf)
+    sc = Scenario(bridge=bridge, train=MovingForce(axle_loads=(CROSSING_LOAD,)), speed=speed,
+                  tail=CROSSING_TAIL)
+    t0 = time.perf_counter()
+    ref = solve(sc, "condensation", options=SolverOptions(dt=dt))
+    t_ref = time.perf_counter() - t0
+    w_ref = ref.bridge_displacement(SPAN / 2, "vertical")
+    deck = mesh_deck(equivalent_solid(table1_section()), maxh, faces=faces)
+    run = moving_force_crossing(deck, load=CROSSING_LOAD, speed=speed, dt=dt,
+                                duration=float(ref.t[-1]), rayleigh=build_bridge(bridge).rayleigh)
+    w = np.interp(ref.t, run.t, run.midspan)
+    w_timo = timoshenko_moving_force(ref.t, deck.solid, load=CROSSING_LOAD, speed=speed,
+                                     rayleigh=build_bridge(bridge).rayleigh)
+    peak = float(np.max(np.abs(w_ref)))
+    return {"maxh": maxh, "speed": speed, "dt": dt, "steps": len(ref.t) - 1,
+            "peak_condensation": float(w_ref.min()), "peak_ffrf": float(w.min()),
+            "difference": float(np.max(np.abs(w - w_ref)) / peak),
+            "peak_timoshenko": float(w_timo.min()),
+            "to_timoshenko": float(np.max(np.abs(w - w_timo)) / np.max(np.abs(w_timo))),
+            "ffrf_steps_per_second": run.steps_per_second, "ffrf_seconds": run.seconds,
+            "condensation_seconds": t_ref}
+
+
+def _print_crossing(res: dict) -> None:
+    print(f"moving force {CROSSING_LOAD / 1e3:.0f} kN at {res['speed']:.2f} m/s, dt "
+          f"{res['dt']} s ({res['steps']} steps), maxh {res['maxh']} m: midspan peak "
+          f"condensation {res['peak_condensation'] * 1e3:.4f} mm, FFRF "
+          f"{res['peak_ffrf'] * 1e3:.4f} mm ({res['peak_ffrf'] / res['peak_condensation'] - 1:+.2e}); "
+          f"max |difference| / peak {res['difference']:.2e}; Timoshenko closed form "
+          f"{res['peak_timoshenko'] * 1e3:.4f} mm, FFRF against it {res['to_timoshenko']:.2e} "
+          f"of its peak; FFRF {res['ffrf_steps_per_second']:.0f} "
+          f"steps/s ({res['ffrf_seconds']:.1f} s in all), condensation "
+          f"{res['condensation_seconds']:.1f} s")
+
+
 def _print_study(res: dict) -> None:
     s = res["seconds"]
     print(f"maxh {res['maxh']} m, {res['deck'].face_mode} faces: {res['nodes']} nodes, {res['dofs']} DOFs, "
@@ -589,7 +697,13 @@ def main(argv: list[str] | None = None) -> None:
                         help="[m] netgen element sizes (default: the study's)")
     parser.add_argument("--cb-modes", type=int, default=CRAIG_BAMPTON_MODES)
     parser.add_argument("--faces", choices=FACES, nargs="*", default=list(FACES))
+    parser.add_argument("--crossing", action="store_true",
+                        help="the moving-force crossings instead (on the first --maxh)")
     args = parser.parse_args(argv)
+    if args.crossing:
+        for speed, dt in zip(CROSSING_SPEEDS, CROSSING_STEPS, strict=True):
+            _print_crossing(crossing_study(args.maxh[0], speed, dt, faces=args.faces[0]))
+        return
     from vbi_exudyn import table1_section
 
     solid = equivalent_solid(table1_section())
