@@ -6,11 +6,11 @@ netgen/NGsolve tetrahedral mesh), reduced by Hurty-Craig-Bampton modes (end face
 RBE3, or rigid, RBE2), put in an ``ObjectFFRFreducedOrder`` and supported as the span's
 supports demand (``ObjectJointGeneric`` on a ``MarkerSuperElementRigid`` of each end face:
 vertical, radial and torsion at both ends, tangential at the first; bending rotations free).
-A moving vertical force crosses it (:func:`moving_force_crossing`) for the comparison with
-the condensation solver's midspan deflection.  Its first
-natural frequencies (Exudyn's own ``ComputeODE2Eigenvalues``) are compared per mode family
-with the package's FE (``assembly/bridge_fe.py``) and with closed forms of the solid's beam
-physics (Timoshenko bending, Saint-Venant torsion of the rectangle).
+Its first natural frequencies (Exudyn's own ``ComputeODE2Eigenvalues``) are compared per mode
+family with the package's FE (``assembly/bridge_fe.py``) and with closed forms of the solid's
+beam physics (Timoshenko bending, Saint-Venant torsion of the rectangle); a moving vertical
+force crosses it (:func:`moving_force_crossing`) for the comparison of the midspan deflection
+with the condensation solver and with the solid's Timoshenko closed form.
 
 The solid is the rectangle whose beam properties match the Table 1 section where a rectangle
 can (:func:`equivalent_solid`): E A, E I_y, E I_z, the mass and the polar mass per length are
@@ -81,7 +81,8 @@ def rectangle_torsion_constant(width: float, height: float,
     """[m^4] Saint-Venant torsion constant of a solid ``width`` x ``height`` rectangle.
 
     J = b h^3 / 3 (1 - 192 h / (pi^5 b) sum_{n odd} tanh(n pi b / (2 h)) / n^5) with h the
-    shorter side (Timoshenko & Goodier, Theory of Elasticity, Sec. 109)."""
+    shorter side (Timoshenko & Goodier, Theory of Elasticity, 3rd ed., torsion of rectangular
+    bars)."""
     b, h = max(width, height), min(width, height)
     n = 2 * np.arange(terms) + 1.0
     series = np.sum(np.tanh(n * math.pi * b / (2.0 * h)) / n**5)
@@ -102,8 +103,8 @@ def timoshenko_modes(n: int, length: float, E: float, G: float, k: float, rho: f
     With w = W sin(a x), psi = Psi cos(a x), a = n pi / L, the two equations give
     det([[k G A a^2 - rho A w^2, -k G A a], [-k G A a, E I a^2 + k G A - rho I w^2]]) = 0,
     a quadratic in w^2 whose lower root is the bending mode and whose upper root is the
-    second (shear) spectrum (Han, Benaroya & Wei, J. Sound Vib. 225 (1999) 935, Sec. 5); the
-    first row gives Psi / W."""
+    second (shear) spectrum (Han, Benaroya & Wei, J. Sound Vib. 225 (1999) 935, the
+    Timoshenko beam); the first row gives Psi / W."""
     a = n * math.pi / length
     kga = k * G * area
     c2 = rho * area * rho * inertia
@@ -618,11 +619,10 @@ def study(maxh: float, *, cb_modes: int = CRAIG_BAMPTON_MODES, faces: str = "ave
     n = min(len(f_exu), len(modes.frequencies_hz), 3 * N_MODES)
     item = float(np.max(np.abs(f_exu[:n] / modes.frequencies_hz[:n] - 1.0)))
     rows = pair_modes(fe_modes(solid.fe_section()), modes, solid)
-    table1 = fe_modes(solid.section)
     return {"maxh": maxh, "nodes": deck.n_nodes, "dofs": 3 * deck.n_nodes,
             "reduced": deck.fem.modeBasis["matrix"].shape[1], "seconds": deck.seconds,
             "eigen_seconds": t_eig, "rows": rows, "exudyn_vs_numpy": item,
-            "modes": modes, "table1": table1, "deck": deck}
+            "modes": modes, "deck": deck}
 
 
 #: [N] the crossing's force (the Fryba cases of tests/test_exudyn_references.py)
