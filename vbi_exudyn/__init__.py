@@ -32,6 +32,7 @@ from vbi_exudyn.solvers.base import SOLVERS, OutputRequest, Solver, SolverOption
 from vbi_exudyn.specs.axles import AxleTable
 from vbi_exudyn.specs.bridge import Bridge, RayleighDamping, Supports, TrackPosition, table1_bridge
 from vbi_exudyn.specs.contact import HertzContact
+from vbi_exudyn.specs.creep import CreepContact
 from vbi_exudyn.specs.excitation import Hunting, Irregularities, RailDefect
 from vbi_exudyn.specs.scenario import Scenario
 from vbi_exudyn.specs.section import Section, table1_section
@@ -45,7 +46,7 @@ _checkout.install(_Path(__file__).resolve().parent)
 
 __all__ = [
     "SOLVERS", "STANDARD_GRAVITY", "VEHICLES", "AxleTable", "Bridge", "BridgeFE", "Car3D", "HalfCar",
-    "HertzContact", "Hunting", "RailDefect",
+    "CreepContact", "HertzContact", "Hunting", "RailDefect",
     "Irregularities", "MovingForce", "OutputRequest", "RayleighDamping", "Result", "RunStats", "Scenario",
     "Section", "Solver", "SolverOptions", "SpringDamper", "SprungMass", "Supports",
     "TrackPosition", "Train", "build_bridge", "default_car3d", "get_vehicle", "kmh",

@@ -41,7 +41,8 @@ from vbi_exudyn.specs.vehicle import Car3D, HalfCar, MovingForce
 _ZHAI = ("W. Zhai, Vehicle-track coupled dynamics: theory and applications, appendix tables "
          "(high-speed {which}); heights and suspension spacing as used with the passenger car")
 _ICE = ("Public MATLAB model of a 3D train-bridge system, 'ICE train parameters' ({which}); "
-        "primary values per axle box, secondary per bogie side")
+        "primary values per axle box, secondary per bogie side; wheelset yaw inertia not "
+        "published, assumed equal to the roll inertia")
 
 #: [m] Zhai's set-B heights and suspension half spacing (reference/vehicles.md, set B)
 _ZHAI_H_CS, _ZHAI_H_SB, _ZHAI_H_BA, _ZHAI_HALF_SPACING = 1.415, -0.081, 0.14, 0.978
@@ -60,6 +61,7 @@ def zhai_passenger() -> Car3D:
         bogie_mass=3_000.0,
         bogie_inertia=(2_260.0, 3_160.0, 2_710.0),  # (Jx, Jz, Jy)
         wheelset_mass=1_400.0, wheelset_roll_inertia=915.0,
+        wheelset_yaw_inertia=915.0,  # Jz of the wheelset (Zhai's z vertical: our yaw)
         primary_stiffness=(10e6, 0.55e6, 5e6),  # (Kx, Kz, Ky) per axle box
         primary_damping=(0.0, 6e3, 0.0),  # Cz -> our y; x and z assumed 0
         secondary_stiffness=(0.15e6, 0.4e6, 0.15e6),  # (Kx, Kz, Ky) per side
@@ -79,6 +81,7 @@ def zhai_power() -> Car3D:
         bogie_mass=5_630.8,
         bogie_inertia=(2_202.0, 11_233.0, 9_487.0),  # (Jx, Jz, Jy)
         wheelset_mass=1_843.5, wheelset_roll_inertia=1_263.0,
+        wheelset_yaw_inertia=1_285.0,  # Jz of the wheelset (Zhai's z vertical: our yaw)
         primary_stiffness=(30.8e6, 2.3996e6, 4.878e6),  # (Kx, Kz, Ky) per axle box
         primary_damping=(0.0, 30e3, 0.0),  # Cz -> our y; x and z assumed 0
         secondary_stiffness=(0.3156e6, 0.8858e6, 0.3156e6),  # (Kx, Kz, Ky) per side
@@ -103,6 +106,7 @@ def ice_trailer() -> Car3D:
         car_inertia=(1.0e5, 2.7e6, 2.7e6),  # (roll, yaw, pitch)
         bogie_mass=2_400.0, bogie_inertia=(2_400.0, 5_100.0, 5_400.0),
         wheelset_mass=2_400.0, wheelset_roll_inertia=1_200.0,
+        wheelset_yaw_inertia=1_200.0,  # assumed = roll inertia (not in the source)
         primary_stiffness=(5.0e6, 7.0e5, 5.0e6),  # x assumed = lateral
         primary_damping=(0.0, 5.0e4, 0.0),  # lateral 0 as given; x assumed 0
         secondary_stiffness=(5.6e5, 3.0e5, 5.6e5),  # x assumed = lateral
@@ -118,6 +122,7 @@ def ice_power() -> Car3D:
         car_inertia=(1.15e5, 2.7e6, 2.7e6),  # (roll, yaw, pitch)
         bogie_mass=3_200.0, bogie_inertia=(3_200.0, 6_800.0, 7_200.0),
         wheelset_mass=2_400.0, wheelset_roll_inertia=1_200.0,
+        wheelset_yaw_inertia=1_200.0,  # assumed = roll inertia (not in the source)
         primary_stiffness=(3.0e6, 1.04e6, 3.0e6),  # x assumed = lateral
         primary_damping=(0.0, 5.0e4, 0.0),  # lateral 0 as given; x assumed 0
         secondary_stiffness=(4.8e5, 4.0e5, 4.8e5),  # x assumed = lateral

@@ -597,6 +597,9 @@ class Solver:
     #: the wheel-rail contact laws this formulation implements (specs.contact): any other is
     #: refused by :meth:`run`, never run as rigid
     contact_laws: ClassVar[tuple[str, ...]] = ("rigid",)
+    #: the lateral wheel-rail laws this formulation implements (specs.creep): "constraint"
+    #: (the paper's) and, if it has it, "creep"; any other is refused by :meth:`run`
+    lateral_laws: ClassVar[tuple[str, ...]] = ("constraint",)
 
     def __init__(self, scenario, options: SolverOptions, output: OutputRequest) -> None:
         self.scenario = scenario
@@ -607,8 +610,10 @@ class Solver:
     def run(self):
         """Integrate the scenario and return its :class:`~vbi_exudyn.results.Result`."""
         from vbi_exudyn.specs.contact import require_contact_law
+        from vbi_exudyn.specs.creep import require_lateral_law
 
         require_contact_law(self.scenario, self.name, self.contact_laws)
+        require_lateral_law(self.scenario, self.name, self.lateral_laws)
         p = Problems("solve")
         length = self.scenario.bridge.length
         for i, s in enumerate(self.output.points or ()):

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 from vbi_exudyn.specs._validate import Problems, Spec, warn_user
 from vbi_exudyn.specs.contact import RIGID, check_contact
+from vbi_exudyn.specs.creep import CreepContact
 from vbi_exudyn.specs.excitation import Hunting, Irregularities, RailDefect, TrackProfiles
 from vbi_exudyn.specs.train import Train, as_train
 from vbi_exudyn.units import STANDARD_GRAVITY
@@ -91,6 +92,12 @@ class Scenario(Spec):
         Local rail defects (:class:`~vbi_exudyn.specs.excitation.RailDefect`) beside the
         random ``irregularities``: a cosine dip or bump on one rail or both; each must lie
         under some axle during the run, and a defect listed twice is refused (they add up).
+    creep
+        The lateral wheel-rail contact: None (default) = the paper's bilateral tangential
+        constraint; a :class:`~vbi_exudyn.specs.creep.CreepContact` = creep forces (Kalker,
+        saturation, gravitational stiffness, flange spring) with the wheelset yaw as a DOF
+        (docs/creep.md).  With creep, ``hunting`` must be None (the hunting emerges), every
+        vehicle must be a Car3D with ``wheelset_yaw_inertia``; ``contact`` stays the normal law.
     """
 
     bridge: object  #: [-] Bridge spec
@@ -115,6 +122,8 @@ class Scenario(Spec):
     #: [-] local rail defects (RailDefect entries) beside the random irregularities; they act
     #: on wheels (constrained contacts), not on moving forces
     defects: tuple = ()
+    #: [-] lateral contact: None = the paper's tangential constraint, or a CreepContact spec
+    creep: CreepContact | None = None
 
     def __post_init__(self) -> None:
         from vbi_exudyn.specs.bridge import Bridge
@@ -153,6 +162,8 @@ class Scenario(Spec):
             p.add("train", self.train, "give a Train or a vehicle spec")
         else:
             check_contact(p, self.contact, self.train.vehicles)
+        if isinstance(self.train, Train):
+            _check_creep(p, self)
         if not p.items and not self.track_radius > 0.0:
             p.add("bridge.radius", self.bridge.radius, f"the track centreline's radius "
                   f"{self.track_radius:.3f} m is not positive: the track offset "
@@ -226,6 +237,30 @@ class Scenario(Spec):
             return float(self.duration)
         last_axle = self.front_start - self.train.length
         return (self.bridge.length - last_axle) / (self.speed * self.deck_arc_ratio) + self.tail
+
+
+def _check_creep(p: Problems, sc: Scenario) -> None:
+    """The refusals of ``Scenario.creep``: a CreepContact or None; with creep no prescribed
+    hunting and only Car3D vehicles that give their wheelset yaw inertia."""
+    from vbi_exudyn.specs.vehicle import Car3D
+
+    if sc.creep is None:
+        return
+    if not isinstance(sc.creep, CreepContact):
+        p.add("creep", sc.creep, "give a CreepContact(...) spec or None (the paper's "
+              "tangential constraint)")
+        return
+    if sc.hunting is not None:
+        p.add("hunting", sc.hunting, "with creep the hunting emerges from the creep forces: "
+              "give hunting=None, or creep=None for the paper's prescribed hunting")
+    for i, veh in enumerate(sc.train.vehicles):
+        if not isinstance(veh, Car3D):
+            p.add(f"train.vehicles[{i}]", type(veh).__name__, "creep acts on the wheelsets "
+                  "of 3D cars only: use Car3D vehicles, or creep=None")
+        elif veh.wheelset_yaw_inertia is None:
+            p.add(f"train.vehicles[{i}].wheelset_yaw_inertia", None, "creep makes the "
+                  "wheelset yaw a DOF: give the wheelset's yaw inertia in kg m^2 "
+                  "(dataclasses.replace(car, wheelset_yaw_inertia=...))")
 
 
 def _axle_reach(sc: Scenario) -> tuple[float, float]:

@@ -265,6 +265,9 @@ class Car3D(Spec):
         [kg], [kg m^2] each bogie; (roll, yaw, pitch).
     wheelset_mass, wheelset_roll_inertia
         [kg], [kg m^2] each wheelset (its yaw and pitch follow the track: no DOF).
+    wheelset_yaw_inertia
+        [kg m^2] each wheelset about its vertical axis; used only with creep
+        (``Scenario.creep``), where the wheelset's yaw becomes a DOF; None = not given.
     primary_stiffness, primary_damping
         [N/m], [N s/m] (x, y, z) per axle box.
     secondary_stiffness, secondary_damping
@@ -307,6 +310,8 @@ class Car3D(Spec):
     wheel_radius: float  #: [m] r_w
     half_gauge: float = STANDARD_HALF_GAUGE  #: [m] l_a
     springs: tuple[SpringDamper, ...] | None = None  #: [-] explicit suspension, None = generated
+    #: [kg m^2] each wheelset about y (yaw); a DOF only with creep; None = not given
+    wheelset_yaw_inertia: float | None = None
 
     def __post_init__(self) -> None:
         for f in ("car_inertia", "bogie_inertia", "primary_stiffness", "primary_damping",
@@ -325,6 +330,8 @@ class Car3D(Spec):
         p.plausible("wheel_radius", self.wheel_radius, *PLAUSIBLE_WHEEL_RADIUS, "railway wheels "
                     "are 0.3-0.625 m in radius (the largest, new 1,250 mm locomotive wheels); was "
                     "it given in mm or as the diameter?")
+        if self.wheelset_yaw_inertia is not None:
+            p.positive("wheelset_yaw_inertia", self.wheelset_yaw_inertia)
         p.finite("secondary_above_bogie_cg", self.secondary_above_bogie_cg)
         p.finite("bogie_cg_above_axle", self.bogie_cg_above_axle)
         _triple(p, "car_inertia", self.car_inertia, "positive")
