@@ -63,6 +63,8 @@ VEHICLES = {
 #: fields a vehicle kind leaves empty in every formulation: a moving force has no DOFs
 EMPTY = {"moving force": {"vehicle_dofs", "vehicle_equilibrium", "vehicle_displacement",
                           "vehicle_acceleration"}}
+#: fields only a run with creep (``Scenario.creep``) fills: empty in these runs, which have none
+CREEP_ONLY = {"wheel_lateral_forces"}
 #: the formulation every other is compared with
 REFERENCE = "condensation"
 
@@ -122,7 +124,7 @@ def runs(request) -> tuple[str, dict[str, Result]]:
 
 def test_every_formulation_fills_the_same_fields(runs):
     kind, results = runs
-    expected = set(_fields()) - EMPTY.get(kind, set())
+    expected = set(_fields()) - EMPTY.get(kind, set()) - CREEP_ONLY
     for name, r in results.items():
         filled = {f for f in _fields() if _filled(getattr(r, f))}
         assert filled == expected, (f"{name}, {kind}: empty {sorted(expected - filled)}, "

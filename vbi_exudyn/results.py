@@ -129,6 +129,10 @@ class Result:
     static_contact_forces : (n_w, 3) [N] the same in the initial static equilibrium
     contact_state : (n_t, n_w, 2) bool [right, left]: in contact (True) or lifted; under rigid
         contact derived from the normal forces' sign ("would lift", see the field's comment)
+    wheel_lateral_forces : (n_t, n_w, 2) [N] with creep (``Scenario.creep``): each rail's
+        lateral force on its wheel along +Z^t [right, left] (creep, the conical tread's normal
+        force component and the flange, docs/creep.md); their sum is ``contact_forces[..., 2]``.
+        Shape (0, 0, 2) without creep
     """
 
     scenario: object
@@ -163,6 +167,9 @@ class Result:
     #: then a wheel the rigid rail holds in tension, one that WOULD lift (an indicator; the
     #: wheel still follows the rail)
     contact_state: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 2), dtype=bool))
+    #: (n_t, n_w, 2) [N] with creep: each rail's lateral force on its wheel along +Z^t [right,
+    #: left]; their sum is the tangential column of ``contact_forces``; (0, 0, 2) without creep
+    wheel_lateral_forces: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 2)))
 
     def __post_init__(self) -> None:
         if is_rigid(getattr(self.scenario, "contact", RIGID)):
@@ -261,6 +268,18 @@ class Result:
         ``vbi_exudyn.post.contact``.  No warnings (``post.indices.derail_factor_with_lift``).
         The code check reads it after the 20 Hz filter: :meth:`safety_checks`."""
         return indices.derail_factor_with_lift(self.normal_forces, self.tangential_forces)
+
+    def nadal_ratio(self) -> np.ndarray:
+        """(n_t, n_w, 2) Nadal's Y/Q per wheel, raw (unfiltered), with creep: |Y| / Q from
+        :attr:`wheel_lateral_forces` and the normal forces (``post.indices.nadal_ratio``);
+        its limit is ``scenario.creep.nadal_limit``.  Without creep (the paper's constraint
+        gives no per-wheel lateral force) an error."""
+        if not np.size(self.wheel_lateral_forces):
+            raise ValueError("Result.nadal_ratio: this run has no per-wheel lateral forces "
+                             "(Scenario.creep = None: the paper's tangential constraint); run "
+                             "with creep=CreepContact(...) for Nadal's Y/Q, or read "
+                             "derail_factor()")
+        return indices.nadal_ratio(self.wheel_lateral_forces, self.normal_forces)
 
     def offload_factor(self) -> np.ndarray:
         """(n_t, n_w) Eq. (34) per wheelset, raw (unfiltered), in [0, 1]: the normal forces

@@ -85,9 +85,12 @@ class CoupledModel:
         # linearised about the start: the curve equilibrium (spring axes turned by its roll),
         # or for a sudden entry the straight-track equilibrium (no roll, axes not turned)
         turned = scenario.entry != "sudden"
+        #: creep (``Scenario.creep``): the wheelsets' yaw is a DOF (31-DOF cars)
+        self.creep = getattr(scenario, "creep", None)
+        yaw = self.creep is not None
         self.vehicles = [assemble_vehicle(spec, speed=self.speed, radius=self.track_radius,
                                           cant=self.cant, gravity=scenario.gravity, g=scenario.g,
-                                          turned_axes=turned)
+                                          turned_axes=turned, wheelset_yaw=yaw)
                          for spec in train.vehicles]
         self._assemble_vehicles()
         self._assemble_axles(train.front_offsets)
@@ -195,7 +198,8 @@ class CoupledModel:
                 # deformation), the curve's forces switched on at t = 0
                 self.q_start_V[sl] = static_equilibrium(assemble_vehicle(
                     v.spec, speed=self.speed, radius=math.inf, cant=0.0,
-                    gravity=self.scenario.gravity, g=self.scenario.g))[0] if sudden else q0
+                    gravity=self.scenario.gravity, g=self.scenario.g,
+                    wheelset_yaw=self.creep is not None))[0] if sudden else q0
             else:
                 lam0 = np.zeros(0)
             self.lam0_by_vehicle.append(np.asarray(lam0, dtype=float))

@@ -68,6 +68,8 @@ MAX_CANT = math.pi / 4
 #: DOF names of the rigid bodies of a Car3D
 _BODY_DOFS = ("y", "z", "psi", "phi", "theta")
 _WHEELSET_DOFS = ("y", "z", "phi")
+#: a wheelset's DOFs with creep (``Scenario.creep``): its yaw about y becomes a DOF, appended
+_WHEELSET_DOFS_YAW = ("y", "z", "phi", "psi")
 
 
 @dataclass(frozen=True)
@@ -200,14 +202,19 @@ def spring_preload(spec: Car3D, spring, *, radius: float, cant: float) -> NDArra
     return A_a.T @ (rb - ra)
 
 
-def point_matrix(point: tuple[float, float, float], *, wheelset: bool = False) -> NDArray:
-    """Displacement of a body point per body DOF, ``delta = B q_body``: (3, 5) or (3, 3).
+def point_matrix(point: tuple[float, float, float], *, wheelset: bool = False,
+                 yaw: bool = False) -> NDArray:
+    """Displacement of a body point per body DOF, ``delta = B q_body``: (3, 5), (3, 3) or
+    (3, 4).
 
-    DOFs ``(y, z, psi, phi, theta)`` (``(y, z, phi)`` for a wheelset); ``delta = (0, y, z) +
-    alpha x a`` with ``alpha = (phi, psi, theta)``: ``dx = psi a_z - theta a_y``,
+    DOFs ``(y, z, psi, phi, theta)`` (``(y, z, phi)`` for a wheelset, ``(y, z, phi, psi)`` for
+    a wheelset with yaw, ``yaw=True``, creep); ``delta = (0, y, z) + alpha x a`` with
+    ``alpha = (phi, psi, theta)``: ``dx = psi a_z - theta a_y``,
     ``dy = y + theta a_x - phi a_z``, ``dz = z + phi a_y - psi a_x`` (Eq. 8 at the contact).
     """
     ax, ay, az = (float(v) for v in point)
+    if wheelset and yaw:
+        return np.array([[0.0, 0.0, 0.0, az], [1.0, 0.0, -az, 0.0], [0.0, 1.0, ay, -ax]])
     if wheelset:
         return np.array([[0.0, 0.0, 0.0], [1.0, 0.0, -az], [0.0, 1.0, ay]])
     return np.array([[0.0, 0.0, az, 0.0, -ay],
@@ -215,10 +222,14 @@ def point_matrix(point: tuple[float, float, float], *, wheelset: bool = False) -
                      [0.0, 1.0, -ax, ay, 0.0]])
 
 
-def wheelset_direction_block(half_gauge: float, wheel_radius: float) -> NDArray:
-    """Eq. (8): (3, 3) rows [y, z, phi], columns [N_right, N_left, T]."""
-    return np.array([[1.0, 1.0, 0.0], [0.0, 0.0, 1.0],
-                     [-half_gauge, half_gauge, -wheel_radius]])
+def wheelset_direction_block(half_gauge: float, wheel_radius: float, *,
+                             yaw: bool = False) -> NDArray:
+    """Eq. (8): (3, 3) rows [y, z, phi], columns [N_right, N_left, T]; with ``yaw`` (creep)
+    the (4, 3) block with the yaw row [psi] = 0 (no contact force turns the wheelset about y
+    through these columns: the creep's yaw moment is a force of its own)."""
+    block = np.array([[1.0, 1.0, 0.0], [0.0, 0.0, 1.0],
+                      [-half_gauge, half_gauge, -wheel_radius]])
+    return np.vstack([block, np.zeros((1, 3))]) if yaw else block
 
 
 # ---------------------------------------------------------------------------------------------
@@ -238,7 +249,7 @@ def _check_conditions(speed: float, radius: float, cant: float, g: float) -> Non
 def assemble_vehicle(spec: object, *, speed: float, radius: float, cant: float,
                      gravity: bool = True, g: float = STANDARD_GRAVITY,
                      curve_geometry: bool = True, preload_stiffness: bool = True,
-                     turned_axes: bool = True) -> VehicleModel:
+                     turned_axes: bool = True, wheelset_yaw: bool = False) -> VehicleModel:
     """Build the linear vehicle model of Eq. (5) on a curve of constant radius and cant.
 
     Parameters
@@ -264,6 +275,11 @@ def assemble_vehicle(spec: object, *, speed: float, radius: float, cant: float,
         at the equilibrium the model is linearised about (:func:`turned_axes_stiffness`).  False
         linearises about an unrotated state (the sudden entry from straight track starts with
         no roll: there its axes are not turned).
+    wheelset_yaw
+        Car3D only: each wheelset gets its yaw ``psi`` as a fourth DOF (creep,
+        ``Scenario.creep``): the 31-DOF car, the primary springs acting on the yaw through
+        the axle boxes at +-``primary_half_spacing``, the yaw inertia
+        ``Car3D.wheelset_yaw_inertia``.  False (default): the paper's 27 DOFs, unchanged.
 
     Returns
     -------
@@ -275,7 +291,10 @@ def assemble_vehicle(spec: object, *, speed: float, radius: float, cant: float,
     if isinstance(spec, Car3D):
         return _assemble_car3d(spec, curve_geometry=curve_geometry,
                                preload_stiffness=preload_stiffness, turned_axes=turned_axes,
-                               **cond)
+                               wheelset_yaw=wheelset_yaw, **cond)
+    if wheelset_yaw:
+        raise ValueError(f"assemble_vehicle: `wheelset_yaw` needs a Car3D, not a "
+                         f"{type(spec).__name__}")
     if isinstance(spec, SprungMass):
         return _assemble_sprung_mass(spec, **cond)
     if isinstance(spec, HalfCar):
@@ -287,11 +306,16 @@ def assemble_vehicle(spec: object, *, speed: float, radius: float, cant: float,
 
 
 def _assemble_car3d(spec: Car3D, *, speed, radius, cant, g, gravity, curve_geometry,
-                    preload_stiffness=True, turned_axes=True) -> VehicleModel:
+                    preload_stiffness=True, turned_axes=True,
+                    wheelset_yaw=False) -> VehicleModel:
+    if wheelset_yaw and spec.wheelset_yaw_inertia is None:
+        raise ValueError("`Car3D.wheelset_yaw_inertia` = None: the wheelset yaw DOF (creep) "
+                         "needs it; give it in kg m^2")
     layout = spec.body_layout()
     slices, names, start = {}, [], 0
+    ws_dofs = _WHEELSET_DOFS_YAW if wheelset_yaw else _WHEELSET_DOFS
     for body in CAR3D_BODIES:
-        dofs = _WHEELSET_DOFS if body.startswith("wheelset") else _BODY_DOFS
+        dofs = ws_dofs if body.startswith("wheelset") else _BODY_DOFS
         slices[body] = slice(start, start + len(dofs))
         names.extend(f"{body}.{d}" for d in dofs)
         start += len(dofs)
@@ -310,6 +334,10 @@ def _assemble_car3d(spec: Car3D, *, speed, radius, cant, g, gravity, curve_geome
             Mb, Gb, Kb, Fb = wheelset_inertia_terms(spec.wheelset_mass,
                                                     spec.wheelset_roll_inertia, height=height,
                                                     **frame)
+            if wheelset_yaw:  # the yaw row: its inertia; the turning frame's O(Omega^2 I)
+                # terms (< 1 N m/rad, as those the roll row omits) are left out
+                sl = slice(sl.start, sl.start + 3)
+                M[sl.stop, sl.stop] += spec.wheelset_yaw_inertia
         M[sl, sl] += Mb
         C[sl, sl] += Gb
         K[sl, sl] += Kb
@@ -320,9 +348,9 @@ def _assemble_car3d(spec: Car3D, *, speed, radius, cant, g, gravity, curve_geome
         # body_b's coordinates live in its own trajectory frame; like the paper's K^V we take
         # them as if in body_a's axes (the frames differ by the yaw (s_b - s_a)/R <= 4e-3)
         B[:, slices[spring.body_b]] += point_matrix(
-            spring.point_b, wheelset=spring.body_b.startswith("wheelset"))
+            spring.point_b, wheelset=spring.body_b.startswith("wheelset"), yaw=wheelset_yaw)
         B[:, slices[spring.body_a]] -= point_matrix(
-            spring.point_a, wheelset=spring.body_a.startswith("wheelset"))
+            spring.point_a, wheelset=spring.body_a.startswith("wheelset"), yaw=wheelset_yaw)
         k, c = np.asarray(spring.stiffness), np.asarray(spring.damping)
         K += B.T @ (k[:, None] * B)
         C += B.T @ (c[:, None] * B)
@@ -336,7 +364,8 @@ def _assemble_car3d(spec: Car3D, *, speed, radius, cant, g, gravity, curve_geome
     for i in range(4):
         body = f"wheelset{i + 1}"
         W = np.zeros((n, 3))
-        W[slices[body], :] = wheelset_direction_block(spec.half_gauge, spec.wheel_radius)
+        W[slices[body], :] = wheelset_direction_block(spec.half_gauge, spec.wheel_radius,
+                                                      yaw=wheelset_yaw)
         wheelsets.append(WheelsetContact(offset=layout[body][0], kind=KIND_3D, W=W,
                                          half_gauge=spec.half_gauge,
                                          wheel_radius=spec.wheel_radius))
@@ -368,6 +397,8 @@ def rotation_map(body: str, sl: slice, n: int) -> NDArray:
     H = np.zeros((3, n))
     if body.startswith("wheelset"):  # [y, z, phi]: roll only, yaw and pitch tied to the track
         H[0, sl.start + 2] = 1.0
+        if sl.stop - sl.start == len(_WHEELSET_DOFS_YAW):  # [y, z, phi, psi]: and yaw (creep)
+            H[1, sl.start + 3] = 1.0
     else:  # [y, z, psi, phi, theta]
         H[0, sl.start + 3], H[1, sl.start + 2], H[2, sl.start + 4] = 1.0, 1.0, 1.0
     return H

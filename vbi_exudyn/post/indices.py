@@ -33,6 +33,7 @@ __all__ = [
     "derail_factor_with_lift",
     "dimensionless",
     "impact_factor",
+    "nadal_ratio",
     "offload_factor",
     "offload_factor_with_lift",
     "speed_parameter",
@@ -164,6 +165,34 @@ def derail_factor_with_lift(normal: ArrayLike, tangential: ArrayLike) -> NDArray
     share = np.divide(tang, carriers, out=np.full(tang.shape, np.nan), where=carriers > 0)
     q_p = np.divide(share[..., None], n, out=np.zeros(n.shape), where=loaded)
     return np.where((carriers > 0)[..., None], q_p, np.nan)
+
+
+def nadal_ratio(lateral: ArrayLike, normal: ArrayLike) -> NDArray[np.float64]:
+    """Nadal's ratio Y/Q of each wheel: |Y| / Q with Y the rail's lateral force on the wheel
+    and Q its normal force (creep, ``Result.wheel_lateral_forces``), compared with Nadal's
+    flange-climb limit (tan b - mu) / (1 + mu tan b) (``specs.creep.nadal_limit``).
+
+    Parameters
+    ----------
+    lateral : array_like, shape (..., 2)
+        Lateral force on each wheel [right, left] [N], either sign.
+    normal : array_like, shape (..., 2)
+        Normal forces [right, left] [N], compression positive.
+
+    Returns
+    -------
+    ndarray, shape (..., 2)
+        |Y| / Q [-]; 0 where the wheel carries no load and no lateral force, inf where it
+        carries a lateral force without load (no numpy warning).
+    """
+    y = np.abs(_array("lateral", lateral))
+    q = _pairs_any_sign(normal)
+    if y.shape != q.shape:
+        raise ValueError(f"nadal_ratio: `lateral` has shape {y.shape}, `normal` {q.shape}: "
+                         "give both per wheel, (..., 2)")
+    loaded = q > 0.0
+    ratio = np.divide(y, q, out=np.where(y > 0.0, np.inf, 0.0), where=loaded)
+    return ratio
 
 
 def offload_factor_with_lift(normal: ArrayLike) -> NDArray[np.float64]:

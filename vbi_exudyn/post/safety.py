@@ -52,7 +52,9 @@ def filtered_contact_forces(result, cutoff_hz: float | None = SAFETY_FILTER_HZ) 
 
 def safety_checks(result, *, cutoff_hz: float | None = SAFETY_FILTER_HZ) -> list[SafetyCheck]:
     """Derail factor (Eq. 33), offload factor (Eq. 34), car-body vertical and lateral
-    accelerations against the limits 0.8, 0.6, 0.13 g and 0.10 g."""
+    accelerations against the limits 0.8, 0.6, 0.13 g and 0.10 g; with creep
+    (``Scenario.creep``) Nadal's Y/Q per wheel against Nadal's limit of the spec's flange
+    angle and friction (``CreepContact.nadal_limit``)."""
     t = result.t
     forces = filtered_contact_forces(result, cutoff_hz)
     acc = result.carbody_acceleration
@@ -73,6 +75,18 @@ def safety_checks(result, *, cutoff_hz: float | None = SAFETY_FILTER_HZ) -> list
     out.append(SafetyCheck("offload factor (Eq. 34)", indices.CHINA_OFFLOAD_LIMIT,
                            float(offload[i, w]), float(t[i]), f"axle {w}",
                            bool(offload[i, w] <= indices.CHINA_OFFLOAD_LIMIT)))
+    creep = getattr(result.scenario, "creep", None)
+    if creep is not None and np.size(result.wheel_lateral_forces):  # Nadal's Y/Q per wheel
+        lateral = result.wheel_lateral_forces
+        if cutoff_hz is not None and filterable(t):
+            lateral = lowpass(lateral, t, cutoff_hz)
+        ratio = np.nan_to_num(indices.nadal_ratio(lateral, normal), posinf=np.inf)
+        i, w, side = np.unravel_index(np.argmax(ratio), ratio.shape)
+        limit = creep.nadal_limit
+        out.append(SafetyCheck(f"Nadal Y/Q (beta {np.degrees(creep.flange_angle):.0f} deg, "
+                               f"mu {creep.friction:g})", limit, float(ratio[i, w, side]),
+                               float(t[i]), f"axle {w}, {'right' if side == 0 else 'left'} wheel",
+                               bool(ratio[i, w, side] <= limit)))
     for c, (name, limit) in enumerate((("car-body vertical acceleration",
                                         indices.CHINA_CARBODY_VERTICAL_ACC_LIMIT),
                                        ("car-body lateral acceleration",

@@ -161,13 +161,15 @@ def build_result(model, recorder: BridgeRecorder, *, solver: str, t, q_V, a_V, l
                  env_min, env_max, residual, stats: RunStats,
                  bridge_acc: np.ndarray | None = None,
                  contact_state: np.ndarray | None = None,
-                 static_lam: np.ndarray | None = None) -> Result:
+                 static_lam: np.ndarray | None = None,
+                 wheel_lateral: np.ndarray | None = None) -> Result:
     """Assemble a :class:`Result` from recorded histories of the paper's formulation.
 
     ``bridge_acc`` (n_t, n_p, 3): deck accelerations at the recorded points
     (:meth:`BridgeRecorder.read_points` of the bridge DOFs' accelerations); ``contact_state``
     (n_t, n_w, 2) bool: elastic contact's (rigid contact's is derived by Result); ``static_lam``
-    (m,) [N]: the static multipliers (default the rigid ones, ``model.lam0``)."""
+    (m,) [N]: the static multipliers (default the rigid ones, ``model.lam0``);
+    ``wheel_lateral`` (n_t, n_w, 2) [N]: each wheel's lateral force (creep), None without."""
     n_p = recorder.n_p
     bridge = {q: bridge_vals[:, :n_p, k] for k, q in enumerate(BRIDGE_QUANTITIES)}
     emin = {q: env_min[n_p:, k] for k, q in enumerate(BRIDGE_QUANTITIES)}
@@ -194,4 +196,5 @@ def build_result(model, recorder: BridgeRecorder, *, solver: str, t, q_V, a_V, l
         bridge_frequencies=model.fe.eigen(FREQUENCIES_REPORTED).frequencies_hz,
         axle_mass=np.array([a.mass for a in model.axles]),
         bridge_acceleration={} if bridge_acc is None else acceleration_dict(bridge_acc),
-        **({} if contact_state is None else {"contact_state": contact_state}))
+        **({} if contact_state is None else {"contact_state": contact_state}),
+        **({} if wheel_lateral is None else {"wheel_lateral_forces": wheel_lateral}))

@@ -23,12 +23,15 @@ class _History:
     """
 
     def __init__(self, block: int, lay: _Layout, m: int, rec: BridgeRecorder, grid: TimeGrid,
-                 *, projected: bool, gaps: np.ndarray) -> None:
+                 *, projected: bool, gaps: np.ndarray,
+                 free: np.ndarray | None = None) -> None:
         #: rows of g that are physical gaps (the contact law's ``gaps``: elastic contact's
         #: normal rows), never projected: their largest |g| joins the residual (as in the Exudyn
         #: formulation); the other rows are drifts
         self.gaps = gaps
-        self.drifts = np.setdiff1d(np.arange(m), gaps)
+        #: rows released to a force law (creep's lateral rows): neither drifts nor gaps
+        released = np.zeros(0, dtype=int) if free is None else free
+        self.drifts = np.setdiff1d(np.arange(m), np.concatenate([gaps, released]))
         self.X = np.zeros((block + 1, 3, lay.n))  # row 0: the state before the block
         self.lam = np.zeros((block + 1, m))
         self.GG = np.zeros((block + 1, 2 * m))  # [g; g'] after each step, before projection

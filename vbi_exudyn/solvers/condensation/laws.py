@@ -45,7 +45,7 @@ from vbi_exudyn.solvers.condensation.elastic import (
 )
 from vbi_exudyn.solvers.condensation.initial import _Projector
 from vbi_exudyn.solvers.condensation.operators import _CompactOperators, _LargeOperators
-from vbi_exudyn.solvers.condensation.step import _LargeLoop
+from vbi_exudyn.solvers.condensation.step import _CompactLoop, _LargeLoop
 from vbi_exudyn.solvers.recording import contact_table
 from vbi_exudyn.specs.contact import HertzContact, law_name
 
@@ -70,9 +70,13 @@ class ContactLaw:
     name: ClassVar[str] = "rigid"
     #: the large path's step
     large_step: ClassVar[type[_LargeLoop]] = _LargeLoop
+    #: the compact path's step
+    compact_step: ClassVar[type[_CompactLoop]] = _CompactLoop
 
     def __init__(self, cm: CoupledModel, scenario) -> None:
         self.gaps = np.zeros(0, dtype=np.intp)
+        #: rows released to a force law (creep, :mod:`.creep`): never projected, no residual
+        self.free = np.zeros(0, dtype=np.intp)
 
     def compact_operators(self, cm, lay, blocks, G_V, *, nm, grid) -> _CompactOperators:
         """The compact path's operators (:class:`~.operators._CompactOperators`' arguments)."""
@@ -100,6 +104,11 @@ class ContactLaw:
         """(``Result.contact_state``, static multipliers) of the recorded multipliers ``lam``
         (n_t, m); (None, None): the Result derives the rigid law's from the forces' sign."""
         return None, None
+
+    def wheel_lateral_forces(self, every: int, count: int) -> np.ndarray | None:
+        """(count, K, 2) [N] each wheel's lateral force at the recorded samples, or None (the
+        paper's constraint gives the wheelset's resultant only)."""
+        return None
 
 
 class RigidLaw(ContactLaw):

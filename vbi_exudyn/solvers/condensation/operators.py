@@ -254,10 +254,16 @@ class _ContactOperators:
         if not self.all_valid:
             GB = GB[:, valid][:, :, valid]
         GB += (self.G_V.T if transposed else self.G_V)[None]
+        GB = self._condition_rows(GB, transposed)
         if not len(valid):
             self.G = np.zeros((nt, 0, 0))
         else:
             self.G = GB if transposed else np.linalg.inv(GB)
+
+    def _condition_rows(self, GB: np.ndarray, transposed: bool) -> np.ndarray:
+        """G (nt, m, m) of the block (or its transpose) before it is inverted: a lateral law
+        that prescribes some rows replaces them (creep, :mod:`.creep`); here unchanged."""
+        return GB
 
     def _bridge_part_of(self, e, x, on, Bb, W0, runs, *, transposed: bool,
                         gamma: np.ndarray | None = None) -> np.ndarray:
@@ -538,6 +544,11 @@ class _LargeOperators(_ContactOperators):
         D[:, :, c:, d:] = self.W0ws
         np.multiply(self.W1ws, self.cm.arc_rate, out=D[:, :, c:, :d])
         self.Dk = D
+
+    def _condition_rows(self, GB: np.ndarray, transposed: bool) -> np.ndarray:
+        """G (nt, m, m) of the block (or its transpose) before it is inverted: a lateral law
+        that prescribes some rows replaces them (creep, :mod:`.creep`); here unchanged."""
+        return GB
 
     def _bridge_part_of(self, e, x, on, Bb, W0, runs, *, transposed: bool,
                         gamma: np.ndarray | None = None) -> np.ndarray:

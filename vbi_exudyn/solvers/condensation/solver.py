@@ -46,6 +46,7 @@ from vbi_exudyn.solvers.condensation.bridge import (
     _DenseBlocks,
     _ModalSolver,
 )
+from vbi_exudyn.solvers.condensation.creep import creep_law
 from vbi_exudyn.solvers.condensation.history import _History
 from vbi_exudyn.solvers.condensation.initial import (
     _Projector,
@@ -59,7 +60,7 @@ from vbi_exudyn.solvers.condensation.operators import (
     _ContactOperators,
     _Layout,
 )
-from vbi_exudyn.solvers.condensation.step import _CompactLoop, _ContactSpaceStep
+from vbi_exudyn.solvers.condensation.step import _ContactSpaceStep
 from vbi_exudyn.solvers.newmark import NewmarkConstants, newmark_constants
 from vbi_exudyn.solvers.recording import BridgeRecorder, build_result, default_points
 
@@ -164,6 +165,8 @@ class CondensationSolver(Solver):
     reads = frozenset({"beta", "gamma", "stabilization", "bridge", "modes", "modal_cutoff_hz"})
     #: the contact laws of :mod:`.laws`, on both paths
     contact_laws = tuple(LAWS)
+    #: the paper's tangential constraint and creep (:mod:`.creep`, the compact path)
+    lateral_laws = ("constraint", "creep")
 
     def _check_options(self, p) -> None:
         super()._check_options(p)
@@ -184,7 +187,7 @@ class CondensationSolver(Solver):
         """The parts both runs share (:class:`_Shared`); the contact law chosen here, once."""
         sc, opt, grid = self.scenario, self.options, self.grid
         cm = CoupledModel(sc)
-        law = contact_law(cm, sc)
+        law = creep_law(cm, sc) if sc.creep is not None else contact_law(cm, sc)
         fe = cm.fe
         nm = newmark_constants(grid.dt, opt.beta, opt.gamma)
         # ---- constant operators (Eq. 11 blocks): S = M + gamma h C + beta h^2 K
@@ -225,8 +228,8 @@ class CondensationSolver(Solver):
         bs = lay.bridge
         A[bs, bs] = -Sinv[:n_B, :n_B] @ fe.C.toarray()
         A[bs, n + lay.bridge.start:n + lay.bridge.stop] = -Sinv[:n_B, :n_B] @ fe.K.toarray()
-        loop = _CompactLoop(nm=nm, ops=ops, hist=hist, lay=lay, Q=Q, A=A, Sinv_V=Sinv_V,
-                            Sinv_B=Sinv[:n_B, :n_B])
+        loop = base.law.compact_step(nm=nm, ops=ops, hist=hist, lay=lay, Q=Q, A=A,
+                                     Sinv_V=Sinv_V, Sinv_B=Sinv[:n_B, :n_B])
         return self._run(base, ops, loop, rec, hist, Q)
 
     def _large_run(self, base: _Shared) -> _CondensedRun:
@@ -250,12 +253,13 @@ class CondensationSolver(Solver):
         """The projector (None without stabilization), the recorder and the block history."""
         cm, law = base.cm, base.law
         Q = _Projector(cm).Q if self._stabilization == "projection" else None
-        if Q is not None:  # the law's physical gaps are never projected
+        if Q is not None:  # the law's physical gaps and released rows are never projected
             Q = Q.copy()
             Q[:, law.gaps] = 0.0
+            Q[:, law.free] = 0.0
         rec = BridgeRecorder(cm.fe, self.output.points or default_points(self.scenario.bridge))
         hist = _History(ops.block, base.lay, cm.n_lambda, rec, self.grid, projected=Q is not None,
-                        gaps=law.gaps)
+                        gaps=law.gaps, free=law.free)
         return Q, rec, hist
 
     @property
@@ -304,6 +308,8 @@ class CondensationSolver(Solver):
                             a_V=hist.a_V[sl], lam=hist.lam_out[sl], bridge_vals=hist.bridge[sl],
                             env_min=hist.env_min, env_max=hist.env_max, residual=hist.res[sl],
                             stats=stats, bridge_acc=hist.bridge_acc[sl], contact_state=state,
-                            static_lam=static_lam)
+                            static_lam=static_lam,
+                            wheel_lateral=run.law.wheel_lateral_forces(self.grid.every,
+                                                                       hist.j_out))
 
 

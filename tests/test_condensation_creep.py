@@ -1,0 +1,206 @@
+"""Creep in the condensation solver (solvers/condensation/creep.py, docs/creep.md) against
+closed forms: the pure-rolling curving position, pure rolling on straight track, Kalker's
+linear law on a prescribed yaw, the saturation's limits, Nadal's ratio; the 31-DOF car."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from vbi_exudyn import (
+    Bridge,
+    CreepContact,
+    HertzContact,
+    Irregularities,
+    Scenario,
+    SolverOptions,
+    TrackPosition,
+    kmh,
+    solve,
+    table1_section,
+)
+from vbi_exudyn.assembly.coupled import CoupledModel
+from vbi_exudyn.library.vehicles import zhai_passenger
+from vbi_exudyn.post import indices
+from vbi_exudyn.post.safety import safety_checks
+from vbi_exudyn.solvers.condensation.creep import CreepLaw, she_factor
+from vbi_exudyn.specs.creep import nadal_limit
+
+#: [s] the creep runs' step: 1/10 of the explicit law's bound at 150 km/h (27 ms x 0.5 ...)
+DT = 1e-3
+#: [-] the issue's tolerance on the curving position y = r0 l_a / (gamma R)
+CURVING_TOLERANCE = 0.05
+#: [N/m] primary longitudinal stiffness per axle box of the curving test's car: soft enough
+#: that its yaw moment at the radial position, 2 k b_p^2 l_t / R, moves y by
+#: k_psi l_t / (2 f11 l_a^2) = 1.8 % (Zhai's 10 MN/m: 179 %, a bogie that cannot steer)
+SOFT_PRIMARY_X = 1e5
+#: [N s/m] its longitudinal damping per box (damps the steering transient; no static effect)
+SOFT_PRIMARY_X_DAMPING = 2e4
+
+
+def _bridge(**kw) -> Bridge:
+    return Bridge(spans=(30.0,), section=table1_section(), elements_per_span=6, **kw)
+
+
+def _scenario(car=None, **kw) -> Scenario:
+    kw.setdefault("creep", CreepContact())
+    kw.setdefault("front_start", 0.0 if "duration" in kw else -5.0)
+    return Scenario(bridge=kw.pop("bridge", _bridge()), train=car or zhai_passenger(),
+                    speed=kw.pop("speed", kmh(150)), **kw)
+
+
+def _dof(result, name: str) -> np.ndarray:
+    i = result.vehicle_dofs.index(f"vehicle0.{name}")
+    return result.vehicle_equilibrium[i] + result.vehicle_displacement[:, i]
+
+
+def _steering_car():
+    car = zhai_passenger()
+    return dataclasses.replace(
+        car, primary_stiffness=(SOFT_PRIMARY_X, *car.primary_stiffness[1:]),
+        primary_damping=(SOFT_PRIMARY_X_DAMPING, *car.primary_damping[1:]))
+
+
+def test_the_car_has_31_dofs_in_the_interface_order():
+    r = solve(_scenario(duration=0.02), "condensation", options=SolverOptions(dt=DT))
+    names = [n for n in r.vehicle_dofs if ".wheelset1." in n]
+    assert len(r.vehicle_dofs) == 31
+    assert names == [f"vehicle0.wheelset1.{d}" for d in ("y", "z", "phi", "psi")]
+    assert r.wheel_lateral_forces.shape == r.contact_forces.shape[:2] + (2,)
+    np.testing.assert_allclose(r.wheel_lateral_forces.sum(axis=-1), r.contact_forces[..., 2],
+                               rtol=1e-12, atol=1e-9)
+
+
+def test_without_creep_the_car_keeps_27_dofs():
+    r = solve(_scenario(creep=None, duration=0.02), "condensation", options=SolverOptions(dt=DT))
+    assert len(r.vehicle_dofs) == 27
+    assert r.wheel_lateral_forces.shape == (0, 0, 2)
+    with pytest.raises(ValueError, match="creep"):
+        r.nadal_ratio()
+
+
+def test_curving_position_is_pure_rolling():
+    """On R = 1500 m (balanced cant, flange clearance 9.1 mm not reached) every wheelset of a
+    car whose wheelsets can steer sits at y = -r0 l_a / (gamma R) (outward), within 5 %,
+    at the start and after crossing the curved deck."""
+    car = _steering_car()
+    sc = _scenario(car, bridge=_bridge(radius=1500.0, cant="balanced"))
+    r = solve(sc, "condensation", options=SolverOptions(dt=DT))
+    y0 = -car.wheel_radius * car.half_gauge / (sc.creep.conicity * sc.track_radius)
+    assert abs(y0) < sc.creep.flange_clearance
+    for k in range(1, 5):
+        y = _dof(r, f"wheelset{k}.z")
+        for value in (y[0], y[-1]):
+            assert value / y0 == pytest.approx(1.0, abs=CURVING_TOLERANCE), k
+
+
+def test_curving_with_a_stiff_bogie_is_not_pure_rolling():
+    """Zhai's 10 MN/m per axle box holds the wheelsets parallel: the rolling radius difference
+    must then also yaw the bogie, and the wheelsets run further out (the closed form needs a
+    steering wheelset; this test can fail if the yaw DOF were not coupled to the springs)."""
+    sc = _scenario(bridge=_bridge(radius=3000.0, cant="balanced"), duration=0.05)
+    r = solve(sc, "condensation", options=SolverOptions(dt=DT))
+    y0 = -zhai_passenger().wheel_radius * 0.75 / (0.05 * sc.track_radius)
+    assert _dof(r, "wheelset1.z")[0] / y0 > 1.5
+
+
+def test_straight_track_pure_rolling_has_no_lateral_forces():
+    """Straight track, smooth rails, the track over the shear centre (no torsion moves the
+    rails): the wheelsets stay centred and the resultants vanish; each wheel carries only the
+    constant pair of (K6) and the spin force, equal and opposite."""
+    track = TrackPosition(e1=-0.75, e2=0.75)
+    r = solve(_scenario(bridge=_bridge(track=track)), "condensation",
+              options=SolverOptions(dt=DT))
+    load = r.static_contact_forces[:, :2].mean()
+    assert np.abs(r.contact_forces[..., 2]).max() < 1e-6 * load
+    for k in range(1, 5):
+        assert np.abs(_dof(r, f"wheelset{k}.z")).max() < 1e-9
+        assert np.abs(_dof(r, f"wheelset{k}.psi")).max() < 1e-9
+    wheel = r.wheel_lateral_forces
+    np.testing.assert_allclose(wheel[..., 0], -wheel[..., 1], rtol=0, atol=1e-6 * load)
+
+
+def _law(spin: bool = False, saturation: str = "linear") -> CreepLaw:
+    sc = _scenario(creep=CreepContact(spin=spin, saturation=saturation))
+    return CreepLaw(CoupledModel(sc), sc)
+
+
+def test_linear_creep_force_on_a_prescribed_yaw():
+    """A yaw psi at rest: lateral creepage psi on both wheels, F = -f22 psi each (K4), the
+    wheelset's resultant -(f22_r + f22_l) psi; no yaw moment without spin and y = 0."""
+    c = _law().creep
+    K = len(c.T)
+    psi = np.full(K, 2e-4)
+    zero = np.zeros(K)
+    lateral, yaw, wheel = c.forces(zero, zero, psi, zero, c.load)
+    grav = -c.spec.conicity * (c.load[:, 0] - c.load[:, 1])  # (K6) at y = 0
+    np.testing.assert_allclose(lateral, -(c.f22.sum(axis=1)) * psi + grav, rtol=1e-12)
+    np.testing.assert_allclose(yaw, 0.0, atol=1e-9)
+    # a lateral offset y: longitudinal creepage -+gamma y / r0, yaw moment 2 f11 l_a gamma y / r0
+    y = np.full(K, 1e-3)
+    _, yaw, _ = c.forces(y, zero, zero, zero, c.load)
+    expected = c.la * (c.f11[:, 0] + c.f11[:, 1]) * c.spec.conicity * y / c.r0
+    np.testing.assert_allclose(yaw, expected, rtol=1e-12)
+
+
+def test_she_saturation_limits():
+    """(K5): F_sat / F = 1 - u/3 + u^2/27 below u = 3 (-> 1 at small creepage), mu N beyond;
+    a large creepage through the law gives the resultant mu N."""
+    u = np.array([1e-6, 0.5, 2.0])
+    np.testing.assert_allclose(she_factor(u * 10.0, np.full(3, 10.0)),
+                               1 - u / 3 + u**2 / 27, rtol=1e-14)
+    assert she_factor(np.array([50.0]), np.array([10.0]))[0] * 50.0 == pytest.approx(10.0)
+    assert she_factor(np.array([30.0]), np.array([10.0]))[0] * 30.0 == pytest.approx(10.0)
+    c = _law(saturation="shen-hedrick-elkins").creep
+    K = len(c.T)
+    zero = np.zeros(K)
+    big = np.full(K, 0.05)  # 5 % lateral creepage: far beyond saturation
+    _, _, wheel = c.forces(zero, zero, big, zero, c.load)
+    grav = -np.array([1.0, -1.0]) * c.load * c.spec.conicity
+    np.testing.assert_allclose(np.abs(wheel - grav), c.spec.friction * c.load, rtol=1e-12)
+
+
+def test_nadal_ratio_formula_and_check():
+    """post.indices.nadal_ratio is |Y| / Q per wheel; with creep the safety checks report it
+    against Nadal's limit of the spec."""
+    ratio = indices.nadal_ratio([[3e3, -6e3]], [[6e4, 3e4]])
+    np.testing.assert_allclose(ratio, [[0.05, 0.2]])
+    assert indices.nadal_ratio([[0.0, 5.0]], [[0.0, 0.0]]).tolist() == [[0.0, math.inf]]
+    sc = _scenario(duration=0.1)
+    r = solve(sc, "condensation", options=SolverOptions(dt=DT))
+    np.testing.assert_allclose(r.nadal_ratio(),
+                               np.abs(r.wheel_lateral_forces) / r.contact_forces[..., :2])
+    check = [c for c in safety_checks(r, cutoff_hz=None) if c.name.startswith("Nadal")]
+    assert len(check) == 1
+    assert check[0].limit == pytest.approx(nadal_limit(math.radians(70.0), 0.3))
+    assert check[0].worst == pytest.approx(r.nadal_ratio().max())
+
+
+def test_refusals():
+    with pytest.raises(ValueError, match="rigid normal"):
+        solve(_scenario(contact=HertzContact(), duration=0.02), "condensation",
+              options=SolverOptions(dt=DT / 4))
+    with pytest.raises(ValueError, match="explicitly"):
+        solve(_scenario(duration=0.1, speed=kmh(30)), "condensation",
+              options=SolverOptions(dt=0.01))
+    with pytest.raises(ValueError, match="tangential constraint only"):
+        solve(_scenario(duration=0.02), "dense", options=SolverOptions(dt=DT))
+
+
+@pytest.mark.slow
+def test_creep_step_convergence():
+    """Excited rails (irregularities): the wheelset's lateral displacement history converges
+    with dt; the explicit law's lag makes it first order (fitted order printed)."""
+    sc = _scenario(irregularities=Irregularities(seed=3), duration=0.6)
+    steps = (2e-3, 1e-3, 5e-4, 2.5e-4)
+    runs = [solve(sc, "condensation", options=SolverOptions(dt=h)) for h in steps]
+    ref = runs[-1]
+    t = np.linspace(0.1, 0.6, 101)
+    yref = np.interp(t, ref.t, _dof(ref, "wheelset1.z"))
+    err = [np.abs(np.interp(t, r.t, _dof(r, "wheelset1.z")) - yref).max() for r in runs[:-1]]
+    order = np.polyfit(np.log(steps[:-1]), np.log(err), 1)[0]
+    print(f"creep dt convergence: errors {err}, order {order:.2f}")
+    assert order > 0.8
