@@ -8,13 +8,18 @@ velocity of its contact point relative to the rail, i.e. the released row's g an
 including the bridge's motion under the wheel and the rail profile; psi, psi' its yaw):
 
     xi_x = +-(-gamma y / r0 + l_a w / v),   w = psi' - v / R      (right +, left -)   (K1)
-    xi_y = y' / v + psi                                                              (K2)
+    xi_y = (y' + r') / v + psi                                                       (K2)
     omega = +-gamma / r0 + w / v                      (spin about the upward normal)    (K3)
     F_x = -f11 xi_x,  F_y = -f22 xi_y + f23 omega,  M = -f23 xi_y - f33 omega        (K4)
 
 (Kalker's linear law, F = -f xi with xi the wheel's slip over v, written in our right-handed
-axes x forward, Z^t lateral, Y^t up; f23, f33 only with ``spin``).  (K1) holds the curve: on
-radius R the wheelset rolls without longitudinal creep where gamma y / r0 = -l_a / R, i.e.
+axes x forward, Z^t lateral, Y^t up; f23, f33 only with ``spin``).  In (K2) r' [m/s] is
+the rate of the rail's alignment under the wheel (v a'): y' + r' is the contact point's
+lateral velocity relative to the rail's MATERIAL (at rest on rigid track; moving with the
+deck's lateral velocity on the bridge), so a wheelset that follows a misaligned rail heading
+along it (psi = -a') rolls without lateral creep.  The deck's own lateral slope under the
+wheel (v w_B' q_B, ~1e-5 rad) stays in y': it is neglected as a heading.  (K1) holds the
+curve: on radius R the wheelset rolls without longitudinal creep where gamma y / r0 = -l_a / R, i.e.
 y = -r0 l_a / (gamma R), toward the OUTER rail (-Z^t).  Saturation (Shen, Hedrick & Elkins,
 Veh. Syst. Dyn. 12, 1983): with F = |(F_x, F_y)| and u = F / (mu N)
 
@@ -30,10 +35,11 @@ gamma -+ phi_c with the roll phi_c = -gamma y / l_a the conicity imposes:
 summing to -gamma (N_r - N_l) - gamma (N_r + N_l) y / l_a: Wickens' gravitational stiffness
 W gamma / l_a of a cone on knife-edge rails with equal loads (the load transfer of the
 contact points' lateral shift is not in this model: its contact points stay at +-l_a).  And
-beyond the clearance delta a flange spring k_f on the wheel that leads:
+beyond the clearance delta a flange spring k_f; the flanges run inside the rails, so a
+wheelset displaced toward +Z^t closes the RIGHT wheel's flange on the right rail:
 
-    Y_flange = -k_f (y - delta) on the left wheel for y > delta,
-               -k_f (y + delta) on the right wheel for y < -delta.                    (K7)
+    Y_flange = -k_f (y - delta) on the right wheel for y > delta,
+               -k_f (y + delta) on the left wheel for y < -delta.                     (K7)
 
 The wheel's lateral force Y = F_y + Y_grav + Y_flange (``Result.wheel_lateral_forces``); the
 wheelset's resultant Y_r + Y_l is the released row's prescribed multiplier (so it acts on the
@@ -144,8 +150,9 @@ class CreepForces:
         self._stable_step = float(np.min(2.0 * masses / damping)) if len(masses) else math.inf
 
     def forces(self, y, yd, psi, psid, normal, *, linear: bool = False):
-        """The law at one instant for every wheelset: ``y``, ``yd`` (K,) [m], [m/s] the contact
-        points' lateral displacement and velocity relative to the rail, ``psi``, ``psid`` (K,)
+        """The law at one instant for every wheelset: ``y`` (K,) [m] the contact points'
+        lateral displacement relative to the rail, ``yd`` (K,) [m/s] their lateral velocity
+        relative to the rail's material (y' + r' of (K2)), ``psi``, ``psid`` (K,)
         [rad], [rad/s] the yaw, ``normal`` (K, 2) [N] the wheel loads.  ``linear``: without
         saturation and flange (the static linearisation's law).
 
@@ -170,23 +177,24 @@ class CreepForces:
             eps = she_factor(np.hypot(fx, fy), limit)
             fx, fy, mz = fx * eps, fy * eps, mz * eps
         wheel = fy - WHEEL_SIGN * load * gam * (1.0 + WHEEL_SIGN * y2 / la)  # (K6)
-        if not linear:  # (K7): the left flange for y > delta, the right one for y < -delta
+        if not linear:  # (K7): the right flange for y > delta, the left one for y < -delta
             gap = np.abs(y2[:, 0]) - spec.flange_clearance
             push = -spec.flange_stiffness * np.sign(y2[:, 0]) * np.maximum(gap, 0.0)
-            wheel[:, 1] += np.where(y2[:, 0] > 0.0, push, 0.0)
-            wheel[:, 0] += np.where(y2[:, 0] < 0.0, push, 0.0)
+            wheel[:, 0] += np.where(y2[:, 0] > 0.0, push, 0.0)
+            wheel[:, 1] += np.where(y2[:, 0] < 0.0, push, 0.0)
         yaw = self.la * (fx[:, 0] - fx[:, 1]) + mz.sum(axis=1)
         return wheel.sum(axis=1), yaw, wheel
 
-    def affine(self, y, psi, normal, *, linear: bool) -> tuple[np.ndarray, np.ndarray]:
-        """The static law (y' = psi' = 0) as affine maps about (``y``, ``psi``) (K,):
-        (lateral, yaw) = c + D [dy; dpsi] per wheelset, returned as c (2, K) and D (2, 2, K)
-        (exact on the piece of (K7) the state lies in: finite differences of an affine law)."""
+    def affine(self, y, psi, normal, *, yd, linear: bool) -> tuple[np.ndarray, np.ndarray]:
+        """The law at the lateral velocities ``yd`` and no yaw rate as affine maps about
+        (``y``, ``psi``) (K,): (lateral, yaw) = c + D [dy; dpsi] per wheelset, returned as c
+        (2, K) and D (2, 2, K) (exact on the piece of (K7) the state lies in: finite
+        differences of an affine law)."""
         zero = np.zeros_like(y)
-        base = np.array(self.forces(y, zero, psi, zero, normal, linear=linear)[:2])
+        base = np.array(self.forces(y, yd, psi, zero, normal, linear=linear)[:2])
         d = LINEARISATION_STEP
-        dy = (np.array(self.forces(y + d, zero, psi, zero, normal, linear=linear)[:2]) - base) / d
-        dp = (np.array(self.forces(y, zero, psi + d, zero, normal, linear=linear)[:2]) - base) / d
+        dy = (np.array(self.forces(y + d, yd, psi, zero, normal, linear=linear)[:2]) - base) / d
+        dp = (np.array(self.forces(y, yd, psi + d, zero, normal, linear=linear)[:2]) - base) / d
         return base, np.stack([dy, dp], axis=1)
 
 
@@ -236,15 +244,18 @@ class CreepLaw(RigidLaw):
 
     def state_forces(self, q_V: np.ndarray, v_V: np.ndarray, g: np.ndarray, gd: np.ndarray,
                      lam: np.ndarray, *, linear: bool = False):
-        """The law at a state: ``g``, ``gd`` (m,) the rows' g and g' (the released rows' are
-        the lateral displacement and velocity), ``lam`` (m,) the multipliers (normal rows)."""
+        """The law at a state: ``g`` (m,) the rows' g (the released rows': the lateral
+        displacement), ``gd`` (m,) the contact points' velocity relative to the rails'
+        material, ``lam`` (m,) the multipliers (normal rows)."""
         c = self.creep
         return c.forces(g[c.T], gd[c.T], q_V[c.psi], v_V[c.psi], lam[c.N], linear=linear)
 
     def initial_state(self, cm: CoupledModel, rigid_state, accelerations):
-        """The vehicles' static equilibrium on the rigid rails with the creep law (linear, the
-        flange spring's piece found by active-set iteration), the bridge undeformed, then the
-        accelerations with the released rows' forces prescribed and the yaw moments applied."""
+        """The vehicles' static equilibrium on the rigid rails with the creep law (the flange
+        spring's piece and the saturation's secant found by iteration), at the rigid start's
+        velocities (on rails with profiles the wheelsets follow their alignment), the bridge
+        undeformed; then the accelerations with the released rows' forces prescribed and the
+        yaw moments applied."""
         q_V, v_V, _a_V, q_B, v_B, _a_B, lam = rigid_state
         c, n, m = self.creep, cm.n_V, cm.n_lambda
         N = c.N.ravel()
@@ -256,9 +267,10 @@ class CreepLaw(RigidLaw):
         A = np.zeros((n + len(N), n + len(N)))
         A[:n, n:], A[n:, :n] = -WN, WN.T
         q = q_V.copy()
+        yd = WT.T @ v_V  # the start's lateral velocities (following the rails' alignment)
         for _ in range(STATIC_FLANGE_ITERATIONS):
             y, psi = WT.T @ q - r[c.T], q[c.psi]
-            base, D = c.affine(y, psi, load, linear=False)
+            base, D = c.affine(y, psi, load, yd=yd, linear=False)
             # generalised force W_T lateral + E yaw, affine in q through y = W_T^T q - r, psi
             Jy, Jp = WT.T, E.T  # dy/dq, dpsi/dq
             lat_q = D[0, 0][:, None] * Jy + D[0, 1][:, None] * Jp
@@ -272,11 +284,16 @@ class CreepLaw(RigidLaw):
             q = q_new
             if done:
                 break
-        g = np.zeros(m)
-        g[c.T] = WT.T @ q - r[c.T]
+        else:
+            raise RuntimeError("creep: the vehicles' static equilibrium with the creep law did "
+                               f"not settle in {STATIC_FLANGE_ITERATIONS} iterations (a flange "
+                               "chattering at its clearance, or saturated creep); lower the "
+                               "speed or cant the curve")
+        g, gd = np.zeros(m), np.zeros(m)
+        g[c.T], gd[c.T] = WT.T @ q - r[c.T], yd
         lam_now = lam.copy()
         lam_now[N] = sol[n:]
-        lateral, yaw, wheel = self.state_forces(q, v_V, g, np.zeros(m), lam_now)
+        lateral, yaw, wheel = self.state_forces(q, v_V, g, gd, lam_now)
         a_V, a_B, lam_out = accelerations(cm, 0.0, q, v_V, q_B, v_B,
                                           excitation=cm.excitation_start,
                                           prescribed=(c.T, lateral), extra_force=E @ yaw)
@@ -332,7 +349,8 @@ class _CreepCompactLoop(_CompactLoop):
         Z, n, nv, c = self.Z, self.n, self.n_V, self.creep
         self.pred[:n], self.pred[n:] = Z[1], Z[0]
         gg = self.Hg[j][self.rows_T] @ self.pred[self.gidx[j]]
-        y, yd = gg[:self.nT], gg[self.nT:]
+        y = gg[:self.nT]
+        yd = gg[self.nT:] + self.ops.exc[1, j, self.law.free]  # (K2): relative to the material
         lateral, yaw, wheel = c.forces(y, yd, Z[1, c.psi], Z[0, c.psi], self.lam[j][c.N])
         self.a[:nv] += self.Y_psi @ yaw
         rhs = self._contact_rhs(j)
