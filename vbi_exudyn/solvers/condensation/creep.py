@@ -80,8 +80,12 @@ SHE_LIMIT = 3.0
 #: [m], [rad] steps of the finite differences that linearise the law about a state for the
 #: static equilibrium: the law is affine on each piece of (K7), so any step inside it is exact
 LINEARISATION_STEP = 1e-6
-#: [-] most active-set iterations of the static equilibrium with the flange spring
+#: [-] most iterations of the static equilibrium (flange piece, saturation's secant): 4-5
+#: reach the tolerance on R = 1500 m
 STATIC_FLANGE_ITERATIONS = 20
+#: [m | rad] change of the static state at which its iteration stops: the finite-difference
+#: linearisation's round-off floor is 3-6e-12 (measured on R = 1500 m)
+STATIC_TOLERANCE = 1e-10
 #: [-] sign of each wheel in (K1), (K3), (K6): right (+Z^t) wheel, left wheel
 WHEEL_SIGN = np.array([1.0, -1.0])
 
@@ -280,7 +284,7 @@ class CreepLaw(RigidLaw):
             A[:n, :n] = cm.K_V + K_c
             sol = np.linalg.solve(A, np.concatenate([cm.F_V + f0, r[N]]))
             q_new = sol[:n]
-            done = np.abs(q_new - q).max() <= 1e-12 * max(1.0, np.abs(q_new).max())
+            done = np.abs(q_new - q).max() <= STATIC_TOLERANCE
             q = q_new
             if done:
                 break
