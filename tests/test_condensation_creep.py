@@ -190,17 +190,21 @@ def test_refusals():
         solve(_scenario(duration=0.02), "dense", options=SolverOptions(dt=DT))
 
 
+#: [-] observed order the creep step must reach: the two-pass law is second order (measured
+#: 1.93 and 1.72 on these halvings; one pass gave 1.00, its saturation lagging a step)
+CREEP_ORDER = 1.6
+
+
 @pytest.mark.slow
 def test_creep_step_convergence():
-    """Excited rails (irregularities): the wheelset's lateral displacement history converges
-    with dt; the explicit law's lag makes it first order (fitted order printed)."""
+    """Excited rails (irregularities): the wheelset's lateral displacement converges with dt
+    at second order (successive differences of halved steps; orders printed)."""
     sc = _scenario(irregularities=Irregularities(seed=3), duration=0.6)
-    steps = (2e-3, 1e-3, 5e-4, 2.5e-4)
-    runs = [solve(sc, "condensation", options=SolverOptions(dt=h)) for h in steps]
-    ref = runs[-1]
-    t = np.linspace(0.1, 0.6, 101)
-    yref = np.interp(t, ref.t, _dof(ref, "wheelset1.z"))
-    err = [np.abs(np.interp(t, r.t, _dof(r, "wheelset1.z")) - yref).max() for r in runs[:-1]]
-    order = np.polyfit(np.log(steps[:-1]), np.log(err), 1)[0]
-    print(f"creep dt convergence: errors {err}, order {order:.2f}")
-    assert order > 0.8
+    steps = (1e-3, 5e-4, 2.5e-4, 1.25e-4)
+    t = np.linspace(0.1, 0.6, 201)
+    ys = [np.interp(t, r.t, _dof(r, "wheelset1.z"))
+          for r in (solve(sc, "condensation", options=SolverOptions(dt=h)) for h in steps)]
+    diffs = [np.abs(a - b).max() for a, b in zip(ys[:-1], ys[1:], strict=True)]
+    orders = [math.log2(a / b) for a, b in zip(diffs[:-1], diffs[1:], strict=True)]
+    print(f"creep dt convergence: successive differences {diffs} m, orders {orders}")
+    assert min(orders) > CREEP_ORDER

@@ -48,12 +48,17 @@ tangential force); the yaw moment l_a (F_x,r - F_x,l) + M_r + M_l acts on the wh
 (its reaction, the longitudinal couple on the two rails, is not applied to the deck: a yaw
 torque of a few kN m on a beam model).
 
-In the Newmark step the whole lateral law is explicit: its forces from the predictors
-(u~, v~) of the step and the previous step's normal forces, then the normal rows solved with
-them prescribed.  Explicit in the creep damping 2 f22 / v it is stable while
-h < 2 m / (2 f22 / v) per wheelset (0.011 s for Zhai's car at 300 km/h, 3 ms at 70 km/h):
-``MAX_CREEP_STEP_FRACTION`` refuses steps beyond half of that bound.  dt-convergence: tests/
-test_condensation_creep.py measures it.
+In the Newmark step the lateral law is explicit with one correction (a predictor-corrector on
+the force, the step's contact-space operators reused): pass 1 evaluates it at the state the
+step's predictors and the previous acceleration extrapolate to t_{n+1}, u* = u~ + beta h^2 a_n,
+u'* = v~ + gamma h a_n, with the previous step's normal forces, and solves the step with the
+lateral resultants prescribed; pass 2 evaluates it again at that step's end state and normal
+forces and solves the step again.  One pass is first order (the saturation's mu N lags a step:
+measured), the two second order (tests/test_condensation_creep.py, excited rails).  On the
+lateral creep damping c = (f22_r + f22_l) / v of a wheelset of mass m the two passes are
+stable for h < 2 m / c (the step's amplification on m a = -c u' has spectral radius 0.5 at
+c h / m = 1, 1 at 2), likewise for the yaw (I_yaw, (f11_r + f11_l) l_a^2 / v): 6.5 ms for
+Zhai's car at 150 km/h; ``MAX_CREEP_STEP_FRACTION`` refuses steps beyond half of that.
 """
 
 from __future__ import annotations
@@ -69,9 +74,9 @@ from vbi_exudyn.solvers.condensation.step import _CompactLoop
 from vbi_exudyn.specs.contact import is_rigid
 from vbi_exudyn.specs.creep import CreepContact
 
-#: [-] largest step as a fraction of the explicit creep law's stability bound h < 2 m v / c
-#: (c = 2 f22 the wheelset's lateral creep damping times v): half of it keeps the explicit
-#: step's amplification |1 - h c / m| <= 0 well inside the unit circle
+#: [-] largest step as a fraction of the explicit creep law's stability bound h < 2 m / c (c
+#: the wheelset's lateral or yaw creep damping, module docstring): half of it keeps the step's
+#: spectral radius on the creep damping at 0.5
 MAX_CREEP_STEP_FRACTION = 0.5
 #: [N] a wheel load below this carries no creep force (a lifted wheel): mu N of 1 N
 SATURATION_MIN_LOAD = 1.0
@@ -144,14 +149,19 @@ class CreepForces:
 
     @property
     def stable_step(self) -> float:
-        """[s] the explicit law's stability bound 2 m v / (2 f22) of the lightest wheelset
-        (m its mass; the car's other bodies only add inertia), inf without wheelsets."""
+        """[s] the explicit law's stability bound 2 m / c (module docstring) of the wheelsets'
+        lateral and yaw creep damping, inf without wheelsets."""
         return self._stable_step
 
-    def set_masses(self, masses: np.ndarray) -> None:
-        """The wheelsets' masses (K,) [kg] for :attr:`stable_step`."""
-        damping = self.f22.sum(axis=1) / self.speed
-        self._stable_step = float(np.min(2.0 * masses / damping)) if len(masses) else math.inf
+    def set_masses(self, masses: np.ndarray, yaw_inertias: np.ndarray) -> None:
+        """The wheelsets' masses and yaw inertias (K,) [kg], [kg m^2] for :attr:`stable_step`."""
+        if not len(masses):
+            self._stable_step = math.inf
+            return
+        lateral = self.f22.sum(axis=1) / self.speed
+        yaw = self.f11.sum(axis=1) * self.la**2 / self.speed
+        self._stable_step = 2.0 * float(min(np.min(masses / lateral),
+                                            np.min(yaw_inertias / yaw)))
 
     def forces(self, y, yd, psi, psid, normal, *, linear: bool = False):
         """The law at one instant for every wheelset: ``y`` (K,) [m] the contact points'
@@ -218,8 +228,9 @@ class CreepLaw(RigidLaw):
         self.cm = cm
         N = np.array([(a.lam.start, a.lam.start + 1) for a in cm.ws_axles], dtype=int)
         self.creep = CreepForces(cm, scenario.creep, cm.lam0[N.ravel()])
-        masses = np.array([cm.vehicles[a.vehicle].spec.wheelset_mass for a in cm.ws_axles])
-        self.creep.set_masses(masses)
+        specs = [cm.vehicles[a.vehicle].spec for a in cm.ws_axles]
+        self.creep.set_masses(np.array([v.wheelset_mass for v in specs]),
+                              np.array([v.wheelset_yaw_inertia for v in specs]))
         self.free = self.creep.T
         #: (steps + 1, K, 2) [N] each wheel's lateral force at every step (filled by the loop)
         self.wheel_history: np.ndarray | None = None
@@ -230,7 +241,8 @@ class CreepLaw(RigidLaw):
         if dt > bound:
             raise ValueError(f"`options.dt` = {dt:g} s: the condensation solver treats creep "
                              f"explicitly, stable for steps below {self.creep.stable_step:.3g} s "
-                             f"here (2 m v / (2 f22) of the wheelsets at {self.cm.speed:g} m/s); "
+                             f"here (2 m / c of the wheelsets' creep damping at {self.cm.speed:g} "
+                             "m/s); "
                              f"give dt <= {bound:.3g} s")
 
     def compact_operators(self, cm, lay, blocks, G_V, *, nm, grid) -> _CreepCompactOperators:
@@ -272,7 +284,11 @@ class CreepLaw(RigidLaw):
         A[:n, n:], A[n:, :n] = -WN, WN.T
         q = q_V.copy()
         yd = WT.T @ v_V  # the start's lateral velocities (following the rails' alignment)
-        for _ in range(STATIC_FLANGE_ITERATIONS):
+        sol = np.concatenate([q, lam[N]])
+        # a sudden entry starts from the straight-track state as it is (the curve's forces
+        # and the creep it needs acting at t = 0): no static equilibrium on the curve
+        iterations = 0 if cm.scenario.entry == "sudden" else STATIC_FLANGE_ITERATIONS
+        for _ in range(iterations):
             y, psi = WT.T @ q - r[c.T], q[c.psi]
             base, D = c.affine(y, psi, load, yd=yd, linear=False)
             # generalised force W_T lateral + E yaw, affine in q through y = W_T^T q - r, psi
@@ -289,10 +305,11 @@ class CreepLaw(RigidLaw):
             if done:
                 break
         else:
-            raise RuntimeError("creep: the vehicles' static equilibrium with the creep law did "
-                               f"not settle in {STATIC_FLANGE_ITERATIONS} iterations (a flange "
-                               "chattering at its clearance, or saturated creep); lower the "
-                               "speed or cant the curve")
+            if iterations:
+                    raise RuntimeError("creep: the vehicles' static equilibrium with the creep law "
+                                   f"did not settle in {STATIC_FLANGE_ITERATIONS} iterations (a "
+                                   "flange chattering at its clearance, or saturated creep); "
+                                   "lower the speed or cant the curve")
         g, gd = np.zeros(m), np.zeros(m)
         g[c.T], gd[c.T] = WT.T @ q - r[c.T], yd
         lam_now = lam.copy()
@@ -345,22 +362,49 @@ class _CreepCompactLoop(_CompactLoop):
         self.nT = len(T)
         n_V = self.n_V = ops.lay.n_V
         self.Y_psi = np.ascontiguousarray(self.Sinv[:n_V, :n_V][:, self.creep.psi])
-        self.pred = np.zeros(2 * self.n)  # [u~; v~] in the layout of X[:2]
+        self.pred = np.zeros(2 * self.n)  # [u*; u'*] in the layout of X[:2]
+        self.c_u, self.c_v = self.nm.c_K, self.nm.c_C  # beta h^2, gamma h
+        self.X = None
+        self.a0, self.a_end = np.zeros(self.n), np.zeros(self.n)
+        self.N_end = np.zeros((self.nT, 2))
 
-    def _accelerations(self, j: int) -> None:
-        lam = self.lam[j + 1]
-        self._free_accelerations(j)
+    def _creep_pass(self, j: int, a_guess: np.ndarray, normal: np.ndarray,
+                    lam: np.ndarray) -> np.ndarray:
+        """One pass: the law at u~ + beta h^2 a_guess, v~ + gamma h a_guess with the normal
+        forces ``normal``; yaw moments into a (= a0 on entry), the resultants prescribed,
+        the contact-space solve into ``lam``, a completed.  Returns the wheels' forces."""
         Z, n, nv, c = self.Z, self.n, self.n_V, self.creep
-        self.pred[:n], self.pred[n:] = Z[1], Z[0]
-        gg = self.Hg[j][self.rows_T] @ self.pred[self.gidx[j]]
+        pred = self.pred
+        np.multiply(a_guess, self.c_u, out=pred[:n])
+        pred[:n] += Z[1]
+        np.multiply(a_guess, self.c_v, out=pred[n:])
+        pred[n:] += Z[0]
+        gg = self.Hg[j][self.rows_T] @ pred[self.gidx[j]]
         y = gg[:self.nT]
         yd = gg[self.nT:] + self.ops.exc[1, j, self.law.free]  # (K2): relative to the material
-        lateral, yaw, wheel = c.forces(y, yd, Z[1, c.psi], Z[0, c.psi], self.lam[j][c.N])
+        lateral, yaw, wheel = c.forces(y, yd, pred[c.psi], pred[n + c.psi], normal)
         self.a[:nv] += self.Y_psi @ yaw
         rhs = self._contact_rhs(j)
         rhs[self.law.free] = lateral
         self.ops.solve(j, rhs, lam)
         self._add_contact_accelerations(j, lam)
+        return wheel
+
+    def run_block(self, X: np.ndarray, nt: int) -> None:
+        self.X = X  # the block's states: a_n for the extrapolation
+        super().run_block(X, nt)
+
+    def _accelerations(self, j: int) -> None:
+        lam = self.lam[j + 1]
+        self._free_accelerations(j)
+        c = self.creep
+        self.a0[:] = self.a
+        # pass 1: at the extrapolated state, the previous normal forces; pass 2: at the end
+        # state of pass 1 and its normal forces (module docstring)
+        self._creep_pass(j, self.X[j, 2], self.lam[j][c.N], lam)
+        self.a_end[:], self.N_end[:] = self.a, lam[c.N]
+        self.a[:] = self.a0
+        wheel = self._creep_pass(j, self.a_end, self.N_end, lam)
         self.law.wheel_history[self.ops.j0 + j] = wheel
 
 
