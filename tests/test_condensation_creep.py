@@ -208,3 +208,24 @@ def test_creep_step_convergence():
     orders = [math.log2(a / b) for a, b in zip(diffs[:-1], diffs[1:], strict=True)]
     print(f"creep dt convergence: successive differences {diffs} m, orders {orders}")
     assert min(orders) > CREEP_ORDER
+
+
+#: [-] the large path against the compact one: the same step in other products (measured
+#: 4e-14 relative on the excited curve)
+PATH_TOLERANCE = 1e-9
+
+
+def test_large_path_matches_the_compact_path(monkeypatch):
+    """The same run on both paths of the condensation solver (the large one forced):
+    wheelset displacements and the lateral forces agree to round-off."""
+    from vbi_exudyn.solvers import condensation
+
+    sc = _scenario(bridge=_bridge(radius=2500.0, cant="balanced"),
+                   irregularities=Irregularities(seed=5), duration=0.3)
+    compact = solve(sc, "condensation", options=SolverOptions(dt=DT))
+    monkeypatch.setattr(condensation.solver, "DENSE_PROPAGATION_MAX_DOF", 0)
+    large = solve(sc, "condensation", options=SolverOptions(dt=DT))
+    for a, b in ((compact.vehicle_displacement, large.vehicle_displacement),
+                 (compact.wheel_lateral_forces, large.wheel_lateral_forces),
+                 (compact.contact_forces, large.contact_forces)):
+        assert np.abs(a - b).max() <= PATH_TOLERANCE * np.abs(a).max()

@@ -67,10 +67,10 @@ import math
 
 import numpy as np
 
-from vbi_exudyn.assembly.coupled import CoupledModel
+from vbi_exudyn.assembly.coupled import MAX_CONTACTS, CoupledModel
 from vbi_exudyn.solvers.condensation.laws import RigidLaw
-from vbi_exudyn.solvers.condensation.operators import _CompactOperators
-from vbi_exudyn.solvers.condensation.step import _CompactLoop
+from vbi_exudyn.solvers.condensation.operators import _CompactOperators, _LargeOperators
+from vbi_exudyn.solvers.condensation.step import _CompactLoop, _LargeLoop
 from vbi_exudyn.specs.contact import is_rigid
 from vbi_exudyn.specs.creep import CreepContact
 
@@ -250,13 +250,12 @@ class CreepLaw(RigidLaw):
         self.wheel_history = np.zeros((grid.steps + 1, len(self.free), 2))
         return _CreepCompactOperators(cm, lay, blocks, G_V, nm=nm, grid=grid, law=self)
 
-    def large_operators(self, cm, lay, blocks, G_V, *, nm, grid):
-        raise ValueError("`Scenario.creep` on a large bridge: the condensation solver "
-                         "implements creep on its compact path only (bridges of up to "
-                         "DENSE_PROPAGATION_MAX_DOF reduced DOFs); use fewer spans or "
-                         "elements, or solver='exudyn'")
+    def large_operators(self, cm, lay, blocks, G_V, *, nm, grid) -> _CreepLargeOperators:
+        self.check_step(nm.h)
+        self.wheel_history = np.zeros((grid.steps + 1, len(self.free), 2))
+        return _CreepLargeOperators(cm, lay, blocks, G_V, nm=nm, grid=grid, law=self)
 
-    compact_step = None  # set below: the loop class (defined after this class)
+    compact_step = large_step = None  # set below: the loop classes (defined after this one)
 
     def state_forces(self, q_V: np.ndarray, v_V: np.ndarray, g: np.ndarray, gd: np.ndarray,
                      lam: np.ndarray, *, linear: bool = False):
@@ -328,9 +327,9 @@ class CreepLaw(RigidLaw):
         return self.wheel_history[::every][:count].copy()
 
 
-class _CreepCompactOperators(_CompactOperators):
-    """The compact operators with each released row of G an identity row: the contact-space
-    solve returns the prescribed force there and the normal multipliers that go with it."""
+class _ReleasedRows:
+    """Operators with each released row of G an identity row: the contact-space solve returns
+    the prescribed force there and the normal multipliers that go with it."""
 
     def __init__(self, cm, lay, blocks, G_V, *, nm, grid, law: CreepLaw) -> None:
         self.law = law
@@ -346,52 +345,34 @@ class _CreepCompactOperators(_CompactOperators):
         return GB
 
 
-class _CreepCompactLoop(_CompactLoop):
-    """The compact step with the creep forces (module docstring): from the predictors the
-    released rows' g, g' (the contact points' lateral motion relative to the rails) and the
-    yaws, the law's forces; the yaw moments into a0, the lateral resultants prescribed in
-    the contact-space solve."""
+class _CreepCompactOperators(_ReleasedRows, _CompactOperators):
+    """The compact path's operators with the released rows (:class:`_ReleasedRows`)."""
 
-    def __init__(self, **kw) -> None:
-        super().__init__(**kw)
-        ops: _CreepCompactOperators = self.ops
-        law = ops.law
+
+class _CreepLargeOperators(_ReleasedRows, _LargeOperators):
+    """The large path's operators with the released rows (:class:`_ReleasedRows`)."""
+
+
+class _CreepSteps:
+    """The creep step shared by both paths (module docstring): two passes of the law and the
+    contact-space solve per step.  A path supplies ``_released(j, pred)``: the released rows'
+    g and the contact points' lateral velocity relative to the rails' material at the state
+    ``pred`` = [u; u'] (2 n)."""
+
+    def _setup_creep(self, Sinv_V: np.ndarray) -> None:
+        law = self.ops.law
         self.law, self.creep = law, law.creep
-        m, T = self.lam.shape[1], law.free
-        self.rows_T = np.concatenate([T, m + T])  # g and g' of the released rows
-        self.nT = len(T)
-        n_V = self.n_V = ops.lay.n_V
-        self.Y_psi = np.ascontiguousarray(self.Sinv[:n_V, :n_V][:, self.creep.psi])
+        self.nT = len(law.free)
+        self.n_V = self.ops.lay.n_V
+        self.Y_psi = np.ascontiguousarray(Sinv_V[:, self.creep.psi])  # yaw moments -> a_V
         self.pred = np.zeros(2 * self.n)  # [u*; u'*] in the layout of X[:2]
         self.c_u, self.c_v = self.nm.c_K, self.nm.c_C  # beta h^2, gamma h
         self.X = None
         self.a0, self.a_end = np.zeros(self.n), np.zeros(self.n)
         self.N_end = np.zeros((self.nT, 2))
 
-    def _creep_pass(self, j: int, a_guess: np.ndarray, normal: np.ndarray,
-                    lam: np.ndarray) -> np.ndarray:
-        """One pass: the law at u~ + beta h^2 a_guess, v~ + gamma h a_guess with the normal
-        forces ``normal``; yaw moments into a (= a0 on entry), the resultants prescribed,
-        the contact-space solve into ``lam``, a completed.  Returns the wheels' forces."""
-        Z, n, nv, c = self.Z, self.n, self.n_V, self.creep
-        pred = self.pred
-        np.multiply(a_guess, self.c_u, out=pred[:n])
-        pred[:n] += Z[1]
-        np.multiply(a_guess, self.c_v, out=pred[n:])
-        pred[n:] += Z[0]
-        gg = self.Hg[j][self.rows_T] @ pred[self.gidx[j]]
-        y = gg[:self.nT]
-        yd = gg[self.nT:] + self.ops.exc[1, j, self.law.free]  # (K2): relative to the material
-        lateral, yaw, wheel = c.forces(y, yd, pred[c.psi], pred[n + c.psi], normal)
-        self.a[:nv] += self.Y_psi @ yaw
-        rhs = self._contact_rhs(j)
-        rhs[self.law.free] = lateral
-        self.ops.solve(j, rhs, lam)
-        self._add_contact_accelerations(j, lam)
-        return wheel
-
     def run_block(self, X: np.ndarray, nt: int) -> None:
-        self.X = X  # the block's states: a_n for the extrapolation
+        self.X = X  # the block's states: a_n for the first pass
         super().run_block(X, nt)
 
     def _accelerations(self, j: int) -> None:
@@ -407,8 +388,63 @@ class _CreepCompactLoop(_CompactLoop):
         wheel = self._creep_pass(j, self.a_end, self.N_end, lam)
         self.law.wheel_history[self.ops.j0 + j] = wheel
 
+    def _creep_pass(self, j: int, a_guess: np.ndarray, normal: np.ndarray,
+                    lam: np.ndarray) -> np.ndarray:
+        """One pass: the law at u~ + beta h^2 a_guess, v~ + gamma h a_guess with the normal
+        forces ``normal``; yaw moments into a (= a0 on entry), the resultants prescribed,
+        the contact-space solve into ``lam``, a completed.  Returns the wheels' forces."""
+        Z, n, nv, c = self.Z, self.n, self.n_V, self.creep
+        pred = self.pred
+        np.multiply(a_guess, self.c_u, out=pred[:n])
+        pred[:n] += Z[1]
+        np.multiply(a_guess, self.c_v, out=pred[n:])
+        pred[n:] += Z[0]
+        y, yd = self._released(j, pred)
+        lateral, yaw, wheel = c.forces(y, yd, pred[c.psi], pred[n + c.psi], normal)
+        self.a[:nv] += self.Y_psi @ yaw
+        rhs = self._contact_rhs(j)
+        rhs[self.law.free] = lateral
+        self.ops.solve(j, rhs, lam)
+        self._add_contact_accelerations(j, lam)
+        return wheel
+
+
+class _CreepCompactLoop(_CreepSteps, _CompactLoop):
+    """The compact step with creep: the released rows' g, g' from the drift operator."""
+
+    def __init__(self, **kw) -> None:
+        super().__init__(**kw)
+        m, T = self.lam.shape[1], self.ops.law.free
+        self.rows_T = np.concatenate([T, m + T])  # g and g' of the released rows
+        self._setup_creep(kw["Sinv_V"])
+
+    def _released(self, j: int, pred: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        gg = self.Hg[j][self.rows_T] @ pred[self.gidx[j]]
+        # (K2): g' + r' is the velocity relative to the rail's material
+        return gg[:self.nT], gg[self.nT:] + self.ops.exc[1, j, self.law.free]
+
+
+class _CreepLargeLoop(_CreepSteps, _LargeLoop):
+    """The large step with creep: the released rows' g, g' from the vehicle columns and each
+    wheelset's drift rows over its element's DOFs (as ``_end_step``)."""
+
+    def __init__(self, **kw) -> None:
+        super().__init__(**kw)
+        T = self.ops.law.free
+        self.WT_V = np.ascontiguousarray(kw["cm"].W_V[:, T].T)  # (K, n_V)
+        self._setup_creep(kw["Sinv_V"])
+
+    def _released(self, j: int, pred: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        ops, n, nv, c = self.ops, self.n, self.n_V, MAX_CONTACTS
+        gb = np.matmul(ops.Dk[j], pred[ops.xidx[j]][:, :, None])[:, :, 0]  # (K, 6) bridge side
+        T = self.law.free
+        y = self.WT_V @ pred[:nv] - ops.exc[0, j, T] - gb[:, c - 1]
+        yd = self.WT_V @ pred[n:n + nv] - gb[:, 2 * c - 1]  # (K2): g' + r'
+        return y, yd
+
 
 CreepLaw.compact_step = _CreepCompactLoop
+CreepLaw.large_step = _CreepLargeLoop
 
 
 def creep_law(cm: CoupledModel, scenario) -> CreepLaw:

@@ -545,11 +545,6 @@ class _LargeOperators(_ContactOperators):
         np.multiply(self.W1ws, self.cm.arc_rate, out=D[:, :, c:, :d])
         self.Dk = D
 
-    def _condition_rows(self, GB: np.ndarray, transposed: bool) -> np.ndarray:
-        """G (nt, m, m) of the block (or its transpose) before it is inverted: a lateral law
-        that prescribes some rows replaces them (creep, :mod:`.creep`); here unchanged."""
-        return GB
-
     def _bridge_part_of(self, e, x, on, Bb, W0, runs, *, transposed: bool,
                         gamma: np.ndarray | None = None) -> np.ndarray:
         """The bridge part from the pair polynomials (:class:`_PairPolynomials`), in the
