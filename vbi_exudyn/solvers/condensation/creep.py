@@ -85,12 +85,13 @@ SHE_LIMIT = 3.0
 #: [m], [rad] steps of the finite differences that linearise the law about a state for the
 #: static equilibrium: the law is affine on each piece of (K7), so any step inside it is exact
 LINEARISATION_STEP = 1e-6
-#: [-] most iterations of the static equilibrium (flange piece, saturation's secant): 4-5
-#: reach the tolerance on R = 1500 m
-STATIC_FLANGE_ITERATIONS = 20
-#: [m | rad] change of the static state at which its iteration stops: the finite-difference
-#: linearisation's round-off floor is 3-6e-12 (measured on R = 1500 m)
-STATIC_TOLERANCE = 1e-10
+#: [-] most Newton iterations of the static equilibrium with the creep law
+STATIC_MAX_ITERATIONS = 100
+#: [-] smallest step fraction of its backtracking line search (then the step is taken anyway)
+STATIC_MIN_STEP = 1.0 / 1024
+#: [-] largest static force residual, relative to the largest wheel load, at which its Newton
+#: stops: the finite-difference Jacobian (exact on each piece of the law's kinks) reaches it
+STATIC_TOLERANCE = 1e-9
 #: [-] sign of each wheel in (K1), (K3), (K6): right (+Z^t) wheel, left wheel
 WHEEL_SIGN = np.array([1.0, -1.0])
 
@@ -266,11 +267,11 @@ class CreepLaw(RigidLaw):
         return c.forces(g[c.T], gd[c.T], q_V[c.psi], v_V[c.psi], lam[c.N], linear=linear)
 
     def initial_state(self, cm: CoupledModel, rigid_state, accelerations):
-        """The vehicles' static equilibrium on the rigid rails with the creep law (the flange
-        spring's piece and the saturation's secant found by iteration), at the rigid start's
-        velocities (on rails with profiles the wheelsets follow their alignment), the bridge
-        undeformed; then the accelerations with the released rows' forces prescribed and the
-        yaw moments applied."""
+        """The vehicles' static equilibrium on the rigid rails with the creep law (Newton with
+        backtracking; the law at the rigid static wheel loads), at the rigid start's velocities
+        (on rails with profiles the wheelsets follow their alignment), the bridge undeformed;
+        then the accelerations with the released rows' forces prescribed and the yaw moments
+        applied."""
         q_V, v_V, _a_V, q_B, v_B, _a_B, lam = rigid_state
         c, n, m = self.creep, cm.n_V, cm.n_lambda
         N = c.N.ravel()
@@ -281,34 +282,47 @@ class CreepLaw(RigidLaw):
         E[c.psi, np.arange(len(c.T))] = 1.0
         A = np.zeros((n + len(N), n + len(N)))
         A[:n, n:], A[n:, :n] = -WN, WN.T
-        q = q_V.copy()
         yd = WT.T @ v_V  # the start's lateral velocities (following the rails' alignment)
-        sol = np.concatenate([q, lam[N]])
+
+        def residual(q, lam_n):
+            """Static force residual K q - W_N lambda_N - F - f(q) and the law's affine map."""
+            base, D = c.affine(WT.T @ q - r[c.T], q[c.psi], load, yd=yd, linear=False)
+            f = WT @ base[0] + E @ base[1]
+            return cm.K_V @ q - WN @ lam_n - cm.F_V - f, D
+
+        # Newton on the static equations (the law's Jacobian by finite differences) from the
+        # rigid start, which meets W_N^T q = r_N: every step keeps it.  Backtracking on |R|:
+        # the flange's kink makes the plain step cycle between touching and free (measured on
+        # 7 spans / 10 cars, R = 2500 m)
+        q, lam_n = q_V.copy(), lam[N].copy()
+        scale = float(np.abs(load).max())
         # a sudden entry starts from the straight-track state as it is (the curve's forces
         # and the creep it needs acting at t = 0): no static equilibrium on the curve
-        iterations = 0 if cm.scenario.entry == "sudden" else STATIC_FLANGE_ITERATIONS
+        iterations = 0 if cm.scenario.entry == "sudden" else STATIC_MAX_ITERATIONS
+        res, D = residual(q, lam_n)
         for _ in range(iterations):
-            y, psi = WT.T @ q - r[c.T], q[c.psi]
-            base, D = c.affine(y, psi, load, yd=yd, linear=False)
-            # generalised force W_T lateral + E yaw, affine in q through y = W_T^T q - r, psi
+            if np.abs(res).max() <= STATIC_TOLERANCE * scale:
+                break
             Jy, Jp = WT.T, E.T  # dy/dq, dpsi/dq
             lat_q = D[0, 0][:, None] * Jy + D[0, 1][:, None] * Jp
             yaw_q = D[1, 0][:, None] * Jy + D[1, 1][:, None] * Jp
-            K_c = -(WT @ lat_q + E @ yaw_q)
-            f0 = WT @ (base[0] - lat_q @ q) + E @ (base[1] - yaw_q @ q)
-            A[:n, :n] = cm.K_V + K_c
-            sol = np.linalg.solve(A, np.concatenate([cm.F_V + f0, r[N]]))
-            q_new = sol[:n]
-            done = np.abs(q_new - q).max() <= STATIC_TOLERANCE
-            q = q_new
-            if done:
-                break
+            A[:n, :n] = cm.K_V - (WT @ lat_q + E @ yaw_q)
+            step = np.linalg.solve(A, np.concatenate([-res, np.zeros(len(N))]))
+            norm, alpha = float(res @ res), 1.0
+            while True:
+                q_try, lam_try = q + alpha * step[:n], lam_n + alpha * step[n:]
+                res_try, D_try = residual(q_try, lam_try)
+                if float(res_try @ res_try) < (1.0 - 1e-4 * alpha) * norm or alpha < STATIC_MIN_STEP:
+                    break
+                alpha *= 0.5
+            q, lam_n, res, D = q_try, lam_try, res_try, D_try
         else:
-            if iterations:
-                    raise RuntimeError("creep: the vehicles' static equilibrium with the creep law "
-                                   f"did not settle in {STATIC_FLANGE_ITERATIONS} iterations (a "
-                                   "flange chattering at its clearance, or saturated creep); "
-                                   "lower the speed or cant the curve")
+            if iterations and np.abs(res).max() > STATIC_TOLERANCE * scale:
+                raise RuntimeError("creep: the vehicles' static equilibrium with the creep law "
+                                   f"did not converge in {STATIC_MAX_ITERATIONS} Newton "
+                                   f"iterations (largest force residual {np.abs(res).max():.3e} "
+                                   "N); lower the speed or cant the curve")
+        sol = np.concatenate([q, lam_n])
         g, gd = np.zeros(m), np.zeros(m)
         g[c.T], gd[c.T] = WT.T @ q - r[c.T], yd
         lam_now = lam.copy()
