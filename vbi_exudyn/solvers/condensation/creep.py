@@ -82,6 +82,9 @@ MAX_CREEP_STEP_FRACTION = 0.5
 SATURATION_MIN_LOAD = 1.0
 #: [-] u = F / (mu N) beyond which (K5) is saturated: its cubic reaches mu N with zero slope
 SHE_LIMIT = 3.0
+#: [N] stands for a zero limit mu N in (K5)'s division: any force above 1e-3 N saturates to
+#: F_sat / F < 1e-30 there (a lifted wheel transmits nothing)
+SHE_TINY_LIMIT = 1e-300
 #: [m], [rad] steps of the finite differences that linearise the law about a state for the
 #: static equilibrium: the law is affine on each piece of (K7), so any step inside it is exact
 LINEARISATION_STEP = 1e-6
@@ -100,11 +103,10 @@ def she_factor(force: np.ndarray, limit: np.ndarray) -> np.ndarray:
     """(K5) F_sat / F for resultant creep forces ``force`` [N] and limits ``limit`` = mu N [N]
     (same shape); 1 at F = 0, 0 where the limit is 0."""
     force, limit = np.asarray(force, dtype=float), np.asarray(limit, dtype=float)
-    u = np.divide(force, limit, out=np.full(force.shape, np.inf), where=limit > 0.0)
+    u = force / np.maximum(limit, SHE_TINY_LIMIT)  # a zero limit: u huge, F_sat / F ~ 0
     uc = np.minimum(u, SHE_LIMIT)
-    cubic = 1.0 - uc / 3.0 + uc * uc / 27.0  # F_sat / F below the limit
-    sat = np.divide(limit, force, out=np.ones(force.shape), where=force > 0.0)
-    return np.where(u < SHE_LIMIT, cubic, np.where(limit > 0.0, sat, 0.0))
+    cubic = 1.0 - uc * (1.0 / 3.0) + uc * uc * (1.0 / 27.0)  # F_sat / F below the limit
+    return np.where(u < SHE_LIMIT, cubic, 1.0 / np.maximum(u, SHE_LIMIT))
 
 
 class CreepForces:
@@ -147,6 +149,31 @@ class CreepForces:
         for name in ("f11", "f22", "f23", "f33"):
             setattr(self, name, np.array([[getattr(c, name) for c in pair] for pair in coef])
                     .reshape(-1, 2))
+        self._law = self._linear_law()
+        self._state = np.zeros((len(self.T), 4))
+        self._state[:, 3] = 1.0
+        self._saturated = spec.saturation == "shen-hedrick-elkins"
+        gam = spec.conicity
+        self._sign_gamma = WHEEL_SIGN * gam  # (K6): N (+-gamma + gamma y / l_a)
+        self._gamma_la = gam / self.la[:, None] * np.ones(2)
+
+    def _linear_law(self) -> np.ndarray:
+        """(K, 6, 4): (K1)-(K4) as the map from [y, xi_y, w, 1] (w = yaw rate / v - 1 / R) to
+        [F_x right, left; F_y right, left; M right, left]."""
+        gam, r0, la, sign = self.spec.conicity, self.r0[:, None], self.la[:, None], WHEEL_SIGN
+        K = len(self.T)
+        C = np.zeros((K, 3, 2, 4))
+        C[:, 0, :, 0] = self.f11 * sign * gam / r0  # F_x = -f11 xi_x, (K1)
+        C[:, 0, :, 2] = -self.f11 * sign * la
+        C[:, 1, :, 1] = -self.f22  # F_y = -f22 xi_y + f23 omega
+        C[:, 2, :, 1] = 0.0
+        if self.spec.spin:  # omega = +-gamma / r0 + w, (K3)
+            C[:, 1, :, 2] = self.f23
+            C[:, 1, :, 3] = self.f23 * sign * gam / r0
+            C[:, 2, :, 1] = -self.f23  # M = -f23 xi_y - f33 omega
+            C[:, 2, :, 2] = -self.f33
+            C[:, 2, :, 3] = -self.f33 * sign * gam / r0
+        return C.reshape(K, 6, 4)
 
     @property
     def stable_step(self) -> float:
@@ -174,30 +201,33 @@ class CreepForces:
         Returns ``(lateral (K,) [N], yaw (K,) [N m], wheel (K, 2) [N])``: the resultant on
         each wheelset along +Z^t, the yaw moment about +Y^t, each wheel's lateral force."""
         spec, v = self.spec, self.speed
-        gam, r0, la = spec.conicity, self.r0[:, None], self.la[:, None]
-        y2 = np.asarray(y, dtype=float)[:, None]
-        w = (np.asarray(psid, dtype=float) / v - self.curvature)[:, None]  # yaw rate / v
-        xi_x = WHEEL_SIGN * (-gam * y2 / r0 + la * w)  # (K1)
-        xi_y = (np.asarray(yd, dtype=float) / v + np.asarray(psi, dtype=float))[:, None]  # (K2)
-        fx = -self.f11 * xi_x  # (K4)
-        fy = -self.f22 * xi_y
-        mz = np.zeros_like(fx)
-        if spec.spin:
-            omega = WHEEL_SIGN * gam / r0 + w  # (K3)
-            fy = fy + self.f23 * omega
-            mz = -self.f23 * xi_y - self.f33 * omega
-        load = np.maximum(np.asarray(normal, dtype=float), 0.0)
-        if not linear and spec.saturation == "shen-hedrick-elkins":  # (K5)
+        K = len(self.T)
+        # (K1)-(K4) as one product: [F_x; F_y; M] of both wheels (K, 6) = C (K, 6, 4) times
+        # [y, xi_y, w, 1] with w the yaw rate over v (:meth:`_linear_law`)
+        state = self._state
+        state[:, 0] = y
+        np.multiply(psid, 1.0 / v, out=state[:, 2])
+        state[:, 2] -= self.curvature
+        np.multiply(yd, 1.0 / v, out=state[:, 1])
+        state[:, 1] += psi
+        f = np.matmul(self._law, state[:, :, None]).reshape(K, 3, 2)
+        fx, fy, mz = f[:, 0], f[:, 1], f[:, 2]
+        load = np.maximum(normal, 0.0)
+        if not linear and self._saturated:  # (K5)
             limit = spec.friction * np.where(load > SATURATION_MIN_LOAD, load, 0.0)
             eps = she_factor(np.hypot(fx, fy), limit)
-            fx, fy, mz = fx * eps, fy * eps, mz * eps
-        wheel = fy - WHEEL_SIGN * load * gam * (1.0 + WHEEL_SIGN * y2 / la)  # (K6)
+            f *= eps[:, None, :]
+        y = state[:, :1]
+        # (K6): -+N gamma (1 +- y / l_a)
+        wheel = fy - load * (self._sign_gamma + self._gamma_la * y)
         if not linear:  # (K7): the right flange for y > delta, the left one for y < -delta
-            gap = np.abs(y2[:, 0]) - spec.flange_clearance
-            push = -spec.flange_stiffness * np.sign(y2[:, 0]) * np.maximum(gap, 0.0)
-            wheel[:, 0] += np.where(y2[:, 0] > 0.0, push, 0.0)
-            wheel[:, 1] += np.where(y2[:, 0] < 0.0, push, 0.0)
-        yaw = self.la * (fx[:, 0] - fx[:, 1]) + mz.sum(axis=1)
+            y0 = state[:, 0]
+            gap = np.abs(y0) - spec.flange_clearance
+            if (gap > 0.0).any():
+                push = -spec.flange_stiffness * np.sign(y0) * np.maximum(gap, 0.0)
+                wheel[:, 0] += np.where(y0 > 0.0, push, 0.0)
+                wheel[:, 1] += np.where(y0 < 0.0, push, 0.0)
+        yaw = self.la * (fx[:, 0] - fx[:, 1]) + mz[:, 0] + mz[:, 1]
         return wheel.sum(axis=1), yaw, wheel
 
     def affine(self, y, psi, normal, *, yd, linear: bool) -> tuple[np.ndarray, np.ndarray]:
