@@ -64,8 +64,10 @@ def _steering_car():
         primary_damping=(SOFT_PRIMARY_X_DAMPING, *car.primary_damping[1:]))
 
 
-def test_the_car_has_31_dofs_in_the_interface_order():
+def test_the_car_has_31_dofs_in_the_interface_order(tmp_path):
     r = solve(_scenario(duration=0.02), "condensation", options=SolverOptions(dt=DT))
+    with np.load(r.to_npz(tmp_path / "creep", every=1)) as z:
+        np.testing.assert_array_equal(z["wheel_lateral_forces"], r.wheel_lateral_forces)
     names = [n for n in r.vehicle_dofs if ".wheelset1." in n]
     assert len(r.vehicle_dofs) == 31
     assert names == [f"vehicle0.wheelset1.{d}" for d in ("y", "z", "phi", "psi")]

@@ -371,6 +371,8 @@ class Result:
                   "constraint_residual": hist(self.constraint_residual),
                   "axle_mass": self.axle_mass, "bridge_frequencies": self.bridge_frequencies,
                   "vehicle_dofs": np.array(self.vehicle_dofs), "write_every": np.array(k)}
+        if np.size(self.wheel_lateral_forces):  # creep's per-wheel lateral forces
+            arrays["wheel_lateral_forces"] = hist(self.wheel_lateral_forces)
         for name, d in (("bridge", self.bridge), ("bridge_acceleration", self.bridge_acceleration),
                         ("envelope_min", self.envelope_min),
                         ("envelope_max", self.envelope_max), ("pseudo_static", self.pseudo_static)):
