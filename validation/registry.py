@@ -9,6 +9,7 @@ measured error in the unit its tolerance is given in, and optionally a figure.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import time
@@ -825,7 +826,41 @@ CURVED_WHY = ("0.5 %: the FE arc of straight elements and the closed form withou
 FRYBA_WHY = ("0.5 % of the peak: the series is exact; the FE's h^4 error and Newmark's period "
              "error at dt = 1e-4 s are far smaller, so a wrong load or mass shows")
 
+def _creep_curving_case() -> Outcome:
+    """models/curving.py's steering car on R = 1500 m with creep: each wheelset's lateral
+    offset after the crossing against the pure-rolling position -r0 l_a / (gamma R)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).parents[1] / "models" / "curving.py"
+    spec = importlib.util.spec_from_file_location("models_curving_registry", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    study = mod.Study(**mod.QUICK)
+    car = mod.default_car3d()
+    steering = dataclasses.replace(
+        car, primary_stiffness=(study.steering_primary_x, *car.primary_stiffness[1:]),
+        primary_damping=(study.steering_primary_x_damping, *car.primary_damping[1:]))
+    sc = mod.scenario(study, steering, creep=True, cant="balanced")
+    r = mod.solve(sc, "condensation", options=mod.SolverOptions(dt=study.dt))
+    closed = -car.wheel_radius * car.half_gauge / (sc.creep.conicity * sc.track_radius)
+    ratio = mod.wheelset_offsets(r)[-1] / closed
+    return Outcome(float(np.abs(ratio - 1.0).max()),
+                   f"wheelsets at {np.round(ratio, 4).tolist()} x {closed * 1e3:.3f} mm")
+
+
+#: why the creep curving tolerance: the issue's 5 %; the steering car's primary yaw springs
+#: (0.1 MN/m per box) move the wheelsets by k_psi l_t / (2 f11 l_a^2) = 1.8 % (measured 2.5 %)
+CREEP_CURVING_WHY = ("the issue's 5 %: the primary yaw springs of the steering bogie move the "
+                     "wheelsets off pure rolling by about 2 % (k_psi l_t / (2 f11 l_a^2)), a "
+                     "bogie that cannot steer by 120 % (Zhai's 10 MN/m)")
+
+
 REGISTRY: list[ValidationCase] = [
+    ValidationCase("creep_curving_pure_rolling", "closed form", "y = -r0 l_a / (gamma R) "
+                   "(pure rolling on a curve; docs/creep.md, models/curving.py)",
+                   "wheelsets' lateral offsets with creep, R = 1500 m balanced, 150 km/h, "
+                   "worst |y / y0 - 1|", 0.05, CREEP_CURVING_WHY, _creep_curving_case),
     ValidationCase("ss_beam_vertical_f1", "closed form", "f1 = pi/(2L^2) sqrt(EI/m)",
                    "first vertical frequency, 20 elements, relative error", 1e-3,
                    "0.1 %: Hermite cubics converge as h^4, far inside it at 20 elements, so a "
