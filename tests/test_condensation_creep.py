@@ -231,3 +231,14 @@ def test_large_path_matches_the_compact_path(monkeypatch):
                  (compact.wheel_lateral_forces, large.wheel_lateral_forces),
                  (compact.contact_forces, large.contact_forces)):
         assert np.abs(a - b).max() <= PATH_TOLERANCE * np.abs(a).max()
+
+
+def test_case_summary_of_a_creep_run_keeps_its_columns():
+    """post.summary's fixed columns: a creep run's Nadal check has none (it is read from
+    safety_checks), the other checks fill theirs."""
+    from vbi_exudyn.post.summary import SUMMARY_KEYS, case_summary
+
+    sc = _scenario(duration=0.1)
+    row = case_summary(solve(sc, "condensation", options=SolverOptions(dt=DT)), sc)
+    assert tuple(row) == SUMMARY_KEYS
+    assert math.isfinite(row["derail_factor_max"])

@@ -85,7 +85,9 @@ def case_summary(result, scenario) -> dict[str, float]:
     row["dynamic_factor"] = eurocode.dynamic_factor(result, "vertical")
     contact = not _moving_forces_only(scenario)
     for check in safety_checks(result):
-        key = _SAFETY_NAMES[check.name]
+        key = _SAFETY_NAMES.get(check.name)
+        if key is None:  # a check with no column of the fixed SUMMARY_KEYS: Nadal's Y/Q of a
+            continue     # run with creep, read from safety_checks (Result.nadal_ratio)
         if key.startswith("carbody") or contact:
             row[key] = check.worst
     if contact:
