@@ -67,6 +67,7 @@ import math
 
 import numpy as np
 
+from vbi_exudyn.assembly.contact import rail_geometry
 from vbi_exudyn.assembly.coupled import MAX_CONTACTS, CoupledModel
 from vbi_exudyn.solvers.condensation.laws import RigidLaw
 from vbi_exudyn.solvers.condensation.operators import _CompactOperators, _LargeOperators
@@ -191,7 +192,8 @@ class CreepForces:
         self._stable_step = 2.0 * float(min(np.min(masses / lateral),
                                             np.min(yaw_inertias / yaw)))
 
-    def forces(self, y, yd, psi, psid, normal, *, linear: bool = False):
+    def forces(self, y, yd, psi, psid, normal, *, linear: bool = False,
+               longitudinal: bool = False):
         """The law at one instant for every wheelset: ``y`` (K,) [m] the contact points'
         lateral displacement relative to the rail, ``yd`` (K,) [m/s] their lateral velocity
         relative to the rail's material (y' + r' of (K2)), ``psi``, ``psid`` (K,)
@@ -199,7 +201,9 @@ class CreepForces:
         saturation and flange (the static linearisation's law).
 
         Returns ``(lateral (K,) [N], yaw (K,) [N m], wheel (K, 2) [N])``: the resultant on
-        each wheelset along +Z^t, the yaw moment about +Y^t, each wheel's lateral force."""
+        each wheelset along +Z^t, the yaw moment about +Y^t, each wheel's lateral force; with
+        ``longitudinal`` also each wheel's longitudinal creep force F_x (K, 2) [N] (along
+        +X^t, on the wheel)."""
         spec, v = self.spec, self.speed
         K = len(self.T)
         # (K1)-(K4) as one product: [F_x; F_y; M] of both wheels (K, 6) = C (K, 6, 4) times
@@ -228,6 +232,8 @@ class CreepForces:
                 wheel[:, 0] += np.where(y0 > 0.0, push, 0.0)
                 wheel[:, 1] += np.where(y0 < 0.0, push, 0.0)
         yaw = self.la * (fx[:, 0] - fx[:, 1]) + mz[:, 0] + mz[:, 1]
+        if longitudinal:
+            return wheel.sum(axis=1), yaw, wheel, fx.copy()
         return wheel.sum(axis=1), yaw, wheel
 
     def affine(self, y, psi, normal, *, yd, linear: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -241,6 +247,24 @@ class CreepForces:
         dy = (np.array(self.forces(y + d, yd, psi, zero, normal, linear=linear)[:2]) - base) / d
         dp = (np.array(self.forces(y, yd, psi + d, zero, normal, linear=linear)[:2]) - base) / d
         return base, np.stack([dy, dp], axis=1)
+
+
+def tangent_rows(cm: CoupledModel, s: np.ndarray, points: np.ndarray,
+                 approaches: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Reduced-DOF bridge rows of a force along the track tangent at each wheelset's two rail
+    heads: ``s`` (K,) [m] the wheelsets' deck arcs, ``points`` (K, 2, 2) [m] the (y, z) of
+    their right and left rail heads, ``approaches`` (K,) bool: the wheelsets that run on the
+    rail's transitions (``cm.ws_on_rail``); returns idx (K, ROW_DOFS) and rows (K, 2, ROW_DOFS) (the
+    rail heads' displacements along the tangent, u + r_Y z - r_Z y; zero off the deck)."""
+    rail = cm.rail
+    e, _ = rail.locate(s, approaches=approaches)
+    R0 = rail.frames(e, s)  # the rows' frame: its first row, the tangent, in global axes
+    dirs = np.repeat(R0[:, None, 0, :], 2, axis=1)
+    seg, local = rail.point_rows(s, points, dirs, approaches=approaches)
+    rows = np.zeros(local.shape[:-1] + (rail.P.shape[-1],))
+    for k in np.flatnonzero(seg >= 0):
+        rows[k] = local[k] @ rail.P[seg[k]]
+    return rail.idx[e], rows
 
 
 class CreepLaw(RigidLaw):
@@ -263,6 +287,12 @@ class CreepLaw(RigidLaw):
         self.creep.set_masses(np.array([v.wheelset_mass for v in specs]),
                               np.array([v.wheelset_yaw_inertia for v in specs]))
         self.free = self.creep.T
+        track = scenario.bridge.track
+        #: (K, 2, 2) [m] (y, z) of each wheelset's right and left rail heads on the deck
+        self.rail_points = np.array([
+            [g.right, g.left] for g in (rail_geometry(
+                centre_offset=track.centre_offset, lower_rail_height=track.h,
+                half_gauge=la, cant=cm.cant) for la in self.creep.la)]).reshape(-1, 2, 2)
         #: (steps + 1, K, 2) [N] each wheel's lateral force at every step (filled by the loop)
         self.wheel_history: np.ndarray | None = None
 
@@ -288,54 +318,54 @@ class CreepLaw(RigidLaw):
 
     compact_step = large_step = None  # set below: the loop classes (defined after this one)
 
+    def deck_force(self, t: float, fx: np.ndarray) -> np.ndarray:
+        """(n_B,) [N] the reactions -F_x of the wheels' longitudinal creep forces ``fx``
+        (K, 2) on the rail heads at time ``t``: the deck's longitudinal load and yaw couple."""
+        cm = self.cm
+        idx, rows = tangent_rows(cm, cm.wheelset_positions(t), self.rail_points, cm.ws_on_rail)
+        f = -(rows * fx[:, :, None]).sum(axis=1)
+        return np.bincount(idx.ravel(), weights=f.ravel(), minlength=cm.n_B + 1)[:cm.n_B]
+
     def state_forces(self, q_V: np.ndarray, v_V: np.ndarray, g: np.ndarray, gd: np.ndarray,
-                     lam: np.ndarray, *, linear: bool = False):
+                     lam: np.ndarray, *, linear: bool = False, longitudinal: bool = False):
         """The law at a state: ``g`` (m,) the rows' g (the released rows': the lateral
         displacement), ``gd`` (m,) the contact points' velocity relative to the rails'
         material, ``lam`` (m,) the multipliers (normal rows)."""
         c = self.creep
-        return c.forces(g[c.T], gd[c.T], q_V[c.psi], v_V[c.psi], lam[c.N], linear=linear)
+        return c.forces(g[c.T], gd[c.T], q_V[c.psi], v_V[c.psi], lam[c.N], linear=linear,
+                        longitudinal=longitudinal)
 
-    def initial_state(self, cm: CoupledModel, rigid_state, accelerations):
-        """The vehicles' static equilibrium on the rigid rails with the creep law (Newton with
-        backtracking; the law at the rigid static wheel loads), at the rigid start's velocities
-        (on rails with profiles the wheelsets follow their alignment), the bridge undeformed;
-        then the accelerations with the released rows' forces prescribed and the yaw moments
-        applied."""
-        q_V, v_V, _a_V, q_B, v_B, _a_B, lam = rigid_state
-        c, n, m = self.creep, cm.n_V, cm.n_lambda
-        N = c.N.ravel()
+    def static_equilibrium(self, q: np.ndarray, lam_n: np.ndarray, r: np.ndarray,
+                           yd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The vehicles' static equilibrium on rigid rails with the creep law: (q, lambda_N)
+        from a state ``q`` (n_V,) that meets W_N^T q = r_N and its normal forces ``lam_n``
+        (2 K,); ``r`` (m,) the rail profiles, ``yd`` (K,) the contact points' lateral
+        velocities (the law's; 0 at rest).  Newton on K q - W_N lambda_N - F - f(q) = 0 with
+        the law's Jacobian by finite differences (its dependence on the normal forces, through
+        (K5) and (K6), iterated: it is weak), backtracking on the residual: the flange's kink
+        makes the plain step cycle between touching and free (measured on 7 spans / 10 cars,
+        R = 2500 m).  Every step keeps W_N^T q = r_N."""
+        cm, c = self.cm, self.creep
+        n, N = cm.n_V, c.N.ravel()
         WN, WT = cm.W_V[:, N], cm.W_V[:, c.T]
-        r = cm.excitation_start[0]
-        load = cm.lam0[c.N]
         E = np.zeros((n, len(c.T)))  # unit yaw moments on the wheelsets
         E[c.psi, np.arange(len(c.T))] = 1.0
         A = np.zeros((n + len(N), n + len(N)))
         A[:n, n:], A[n:, :n] = -WN, WN.T
-        yd = WT.T @ v_V  # the start's lateral velocities (following the rails' alignment)
 
         def residual(q, lam_n):
-            """Static force residual K q - W_N lambda_N - F - f(q) and the law's affine map."""
-            base, D = c.affine(WT.T @ q - r[c.T], q[c.psi], load, yd=yd, linear=False)
-            f = WT @ base[0] + E @ base[1]
-            return cm.K_V @ q - WN @ lam_n - cm.F_V - f, D
+            base, D = c.affine(WT.T @ q - r[c.T], q[c.psi], lam_n.reshape(-1, 2), yd=yd,
+                               linear=False)
+            return cm.K_V @ q - WN @ lam_n - cm.F_V - (WT @ base[0] + E @ base[1]), D
 
-        # Newton on the static equations (the law's Jacobian by finite differences) from the
-        # rigid start, which meets W_N^T q = r_N: every step keeps it.  Backtracking on |R|:
-        # the flange's kink makes the plain step cycle between touching and free (measured on
-        # 7 spans / 10 cars, R = 2500 m)
-        q, lam_n = q_V.copy(), lam[N].copy()
-        scale = float(np.abs(load).max())
-        # a sudden entry starts from the straight-track state as it is (the curve's forces
-        # and the creep it needs acting at t = 0): no static equilibrium on the curve
-        iterations = 0 if cm.scenario.entry == "sudden" else STATIC_MAX_ITERATIONS
+        q, lam_n = q.copy(), lam_n.copy()
+        scale = float(np.abs(lam_n).max())
         res, D = residual(q, lam_n)
-        for _ in range(iterations):
+        for _ in range(STATIC_MAX_ITERATIONS):
             if np.abs(res).max() <= STATIC_TOLERANCE * scale:
-                break
-            Jy, Jp = WT.T, E.T  # dy/dq, dpsi/dq
-            lat_q = D[0, 0][:, None] * Jy + D[0, 1][:, None] * Jp
-            yaw_q = D[1, 0][:, None] * Jy + D[1, 1][:, None] * Jp
+                return q, lam_n
+            lat_q = D[0, 0][:, None] * WT.T + D[0, 1][:, None] * E.T  # d lateral / dq
+            yaw_q = D[1, 0][:, None] * WT.T + D[1, 1][:, None] * E.T
             A[:n, :n] = cm.K_V - (WT @ lat_q + E @ yaw_q)
             step = np.linalg.solve(A, np.concatenate([-res, np.zeros(len(N))]))
             norm, alpha = float(res @ res), 1.0
@@ -346,24 +376,49 @@ class CreepLaw(RigidLaw):
                     break
                 alpha *= 0.5
             q, lam_n, res, D = q_try, lam_try, res_try, D_try
-        else:
-            if iterations and np.abs(res).max() > STATIC_TOLERANCE * scale:
-                raise RuntimeError("creep: the vehicles' static equilibrium with the creep law "
-                                   f"did not converge in {STATIC_MAX_ITERATIONS} Newton "
-                                   f"iterations (largest force residual {np.abs(res).max():.3e} "
-                                   "N); lower the speed or cant the curve")
-        sol = np.concatenate([q, lam_n])
+        if np.abs(res).max() > STATIC_TOLERANCE * scale:
+            raise RuntimeError("creep: the vehicles' static equilibrium with the creep law did "
+                               f"not converge in {STATIC_MAX_ITERATIONS} Newton iterations "
+                               f"(largest force residual {np.abs(res).max():.3e} N); lower the "
+                               "speed or cant the curve")
+        return q, lam_n
+
+    def initial_state(self, cm: CoupledModel, rigid_state, accelerations):
+        """The vehicles' static equilibrium with the creep law (:meth:`static_equilibrium`)
+        on the rails as they lie at t = 0, at the rigid start's velocities (on rails with
+        profiles the wheelsets follow their alignment), the bridge undeformed; then the
+        accelerations with the released rows' forces prescribed and the yaw moments applied.
+        ``cm.q0_V`` becomes the creep equilibrium on the smooth rigid curve (the Result's
+        ``vehicle_equilibrium``).  A sudden entry starts from the straight-track state as it
+        is (the curve's forces and the creep it needs acting at t = 0)."""
+        q_V, v_V, _a_V, q_B, v_B, _a_B, lam = rigid_state
+        c, m = self.creep, cm.n_lambda
+        N = c.N.ravel()
+        WT = cm.W_V[:, c.T]
+        r = cm.excitation_start[0]
+        yd = WT.T @ v_V  # the start's lateral velocities (following the rails' alignment)
+        q0, lam0 = self.static_equilibrium(cm.q0_V, cm.lam0[N], np.zeros(m),
+                                           np.zeros(len(c.T)))
+        cm.q0_V[:] = q0
+        lam_n = lam[N]
+        if cm.scenario.entry != "sudden" and cm.profiles is None and cm.hunting is None:
+            q_V, lam_n = q0.copy(), lam0
+        elif cm.scenario.entry != "sudden":  # on the rails as they lie under the wheels
+            q_V, lam_n = self.static_equilibrium(q_V, lam[N], r, yd)
         g, gd = np.zeros(m), np.zeros(m)
-        g[c.T], gd[c.T] = WT.T @ q - r[c.T], yd
+        g[c.T], gd[c.T] = WT.T @ q_V - r[c.T], yd
         lam_now = lam.copy()
-        lam_now[N] = sol[n:]
-        lateral, yaw, wheel = self.state_forces(q, v_V, g, gd, lam_now)
-        a_V, a_B, lam_out = accelerations(cm, 0.0, q, v_V, q_B, v_B,
+        lam_now[N] = lam_n
+        lateral, yaw, wheel, fx = self.state_forces(q_V, v_V, g, gd, lam_now, longitudinal=True)
+        E = np.zeros((cm.n_V, len(c.T)))
+        E[c.psi, np.arange(len(c.T))] = 1.0
+        a_V, a_B, lam_out = accelerations(cm, 0.0, q_V, v_V, q_B, v_B,
                                           excitation=cm.excitation_start,
-                                          prescribed=(c.T, lateral), extra_force=E @ yaw)
+                                          prescribed=(c.T, lateral), extra_force=E @ yaw,
+                                          extra_bridge_force=self.deck_force(0.0, fx))
         if self.wheel_history is not None:
             self.wheel_history[0] = wheel
-        return q, v_V, a_V, q_B, v_B, a_B, lam_out
+        return q_V, v_V, a_V, q_B, v_B, a_B, lam_out
 
     def wheel_lateral_forces(self, every: int, count: int) -> np.ndarray:
         """(count, K, 2) [N] the recorded samples (every ``every``-th step) of each wheel's
@@ -378,6 +433,17 @@ class _ReleasedRows:
     def __init__(self, cm, lay, blocks, G_V, *, nm, grid, law: CreepLaw) -> None:
         self.law = law
         super().__init__(cm, lay, blocks, G_V, nm=nm, grid=grid)
+
+    def prepare(self, step: int) -> None:
+        super().prepare(step)
+        cm, law = self.cm, self.law
+        s = cm.wheelset_positions(self.grid.times(np.arange(self.j0, self.j1)))
+        K = s.shape[1]
+        idx, rows = tangent_rows(cm, s.reshape(-1), np.tile(law.rail_points, (len(s), 1, 1)),
+                                 np.tile(cm.ws_on_rail, len(s)))
+        #: (nt, K, ROW_DOFS) and (nt, K, 2, ROW_DOFS): the rail heads' tangent rows per step
+        self.tangent_idx = idx.reshape(len(s), K, -1)
+        self.tangent_rows = rows.reshape(len(s), K, 2, -1)
 
     def _condition_rows(self, GB: np.ndarray, transposed: bool) -> np.ndarray:
         T = self.law.free
@@ -408,6 +474,7 @@ class _CreepSteps:
         self.law, self.creep = law, law.creep
         self.nT = len(law.free)
         self.n_V = self.ops.lay.n_V
+        self.n_B = self.ops.lay.n_B
         self.Y_psi = np.ascontiguousarray(Sinv_V[:, self.creep.psi])  # yaw moments -> a_V
         self.pred = np.zeros(2 * self.n)  # [u*; u'*] in the layout of X[:2]
         self.c_u, self.c_v = self.nm.c_K, self.nm.c_C  # beta h^2, gamma h
@@ -444,8 +511,13 @@ class _CreepSteps:
         np.multiply(a_guess, self.c_v, out=pred[n:])
         pred[n:] += Z[0]
         y, yd = self._released(j, pred)
-        lateral, yaw, wheel = c.forces(y, yd, pred[c.psi], pred[n + c.psi], normal)
+        lateral, yaw, wheel, fx = c.forces(y, yd, pred[c.psi], pred[n + c.psi], normal,
+                                           longitudinal=True)
         self.a[:nv] += self.Y_psi @ yaw
+        ops = self.ops  # the reactions -F_x on the rail heads: the deck's yaw couple
+        f = -(ops.tangent_rows[j] * fx[:, :, None]).sum(axis=1)
+        self._add_deck_force(np.bincount(ops.tangent_idx[j].ravel(), weights=f.ravel(),
+                                         minlength=self.n_B + 1)[:self.n_B])
         rhs = self._contact_rhs(j)
         rhs[self.law.free] = lateral
         self.ops.solve(j, rhs, lam)
@@ -462,6 +534,9 @@ class _CreepCompactLoop(_CreepSteps, _CompactLoop):
         self.rows_T = np.concatenate([T, m + T])  # g and g' of the released rows
         self._setup_creep(kw["Sinv_V"])
 
+    def _add_deck_force(self, f: np.ndarray) -> None:
+        self.a[self.bs] += self.Sinv_B @ f
+
     def _released(self, j: int, pred: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         gg = self.Hg[j][self.rows_T] @ pred[self.gidx[j]]
         # (K2): g' + r' is the velocity relative to the rail's material
@@ -477,6 +552,9 @@ class _CreepLargeLoop(_CreepSteps, _LargeLoop):
         T = self.ops.law.free
         self.WT_V = np.ascontiguousarray(kw["cm"].W_V[:, T].T)  # (K, n_V)
         self._setup_creep(kw["Sinv_V"])
+
+    def _add_deck_force(self, f: np.ndarray) -> None:
+        self.a_B += self.bridge.solve(f)
 
     def _released(self, j: int, pred: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         ops, n, nv, c = self.ops, self.n, self.n_V, MAX_CONTACTS

@@ -45,15 +45,17 @@ def initial_state(cm: CoupledModel, *, basis: np.ndarray | None = None):
 def constrained_accelerations(cm: CoupledModel, t, q_V, v_V, q_B, v_B, *,
                               excitation: np.ndarray | None = None, prescribed=None,
                               basis: np.ndarray | None = None,
-                              extra_force: np.ndarray | None = None):
+                              extra_force: np.ndarray | None = None,
+                              extra_bridge_force: np.ndarray | None = None):
     """Solve M a - W lambda = h, W^T a + w'' = 0 at one instant (the augmented system, dense
     up to ``DENSE_AUGMENTED_MAX`` unknowns, sparse beyond); ``excitation`` (3, m): the rail
     profiles at ``t`` if known (``cm.excitation(t)`` otherwise).  ``prescribed`` (rows,
     values): multipliers given (elastic contact's normal forces), their conditions dropped.
     ``basis`` (n_B, n): the modal bridge's mode shapes -- its equations projected on them (M_m
     = Phi^T M Phi, h_m = Phi^T h_B, rows W_B Phi; dense, n_V + n + m unknowns) and the bridge
-    accelerations returned as a_B = Phi a_m.  ``extra_force`` (n_V,): generalised forces on the
-    vehicles besides F_V (creep's yaw moments)."""
+    accelerations returned as a_B = Phi a_m.  ``extra_force`` (n_V,), ``extra_bridge_force``
+    (n_B,): generalised forces on the vehicles besides F_V and on the bridge besides its loads
+    (creep's yaw moments and their reactions on the rail heads)."""
     if excitation is None:
         excitation = cm.excitation(t)
     fe = cm.fe
@@ -69,6 +71,8 @@ def constrained_accelerations(cm: CoupledModel, t, q_V, v_V, q_B, v_B, *,
     if extra_force is not None:
         h_V = h_V + extra_force
     h_B = cm.bridge_load(t)[:n_B] - fe.C @ v_B - fe.K @ q_B
+    if extra_bridge_force is not None:
+        h_B = h_B + extra_bridge_force
     c = 2 * v * (W1 @ v_B) + v**2 * (W2 @ q_B) + excitation[2]
     M_B = fe.M
     if basis is not None:  # the modal bridge: its equations projected on the modes
