@@ -193,7 +193,7 @@ def test_refusals():
 
 
 #: [-] observed order the creep step must reach: the two-pass law is second order (measured
-#: 1.93 and 1.72 on these halvings; one pass gave 1.00, its saturation lagging a step)
+#: 1.93 and 1.73 on these halvings; one pass gave 1.00, its saturation lagging a step)
 CREEP_ORDER = 1.6
 
 
