@@ -242,3 +242,24 @@ def test_case_summary_of_a_creep_run_keeps_its_columns():
     row = case_summary(solve(sc, "condensation", options=SolverOptions(dt=DT)), sc)
     assert tuple(row) == SUMMARY_KEYS
     assert math.isfinite(row["derail_factor_max"])
+
+
+def test_deck_reaction_of_a_longitudinal_creep_force_at_a_node():
+    """A wheel's longitudinal creep force F_x (on the wheel) loads the deck with -F_x along the
+    tangent at its rail head (y_r, z_r): at a node of a straight deck the generalised forces
+    are -F_x on u_X, -F_x z_r on r_Y and +F_x y_r on r_Z of that node, nothing elsewhere."""
+    sc = _scenario(front_start=0.0, duration=0.5)
+    cm = CoupledModel(sc)
+    law = CreepLaw(cm, sc)
+    node = 3
+    s_node = cm.fe.node_s[node]
+    t = s_node / cm.arc_rate  # the front wheelset over the node
+    fx = np.zeros((len(law.free), 2))
+    fx[0, 0] = 1e3  # the right wheel of the front wheelset
+    f = law.deck_force(t, fx)
+    y_r, z_r = law.rail_points[0, 0]
+    expected = np.zeros(cm.n_B)
+    for comp, value in ((0, -1e3), (4, -1e3 * z_r), (5, 1e3 * y_r)):
+        dof = np.flatnonzero((cm.fe.dof_node == node) & (cm.fe.dof_component == comp))
+        expected[dof] = value
+    np.testing.assert_allclose(f, expected, atol=1e-9 * 1e3)
