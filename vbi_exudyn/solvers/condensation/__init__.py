@@ -9,6 +9,8 @@ forming an (n x n) matrix per step.  The parts, a file each:
 * :mod:`.bridge` -- the bridge solvers: banded, modal, the column cache of S_B^-1;
 * :mod:`.laws` -- the contact law, one strategy object per run (rigid, Hertz);
 * :mod:`.elastic` -- elastic contact's rows and Newton on both paths;
+* :mod:`.creep` -- creep: the tangential rows released to the creep forces, the 31-DOF car's
+  wheelset yaw (docs/creep.md);
 * :mod:`.initial` -- the initial state and the projection onto the contact conditions;
 * :mod:`.history` -- the block history and the recorded outputs;
 * :mod:`.solver` -- :class:`CondensationSolver`: build (the compact or the large run), advance,
