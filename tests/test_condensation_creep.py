@@ -181,10 +181,14 @@ def test_nadal_ratio_formula_and_check():
     assert check[0].worst == pytest.approx(r.nadal_ratio().max())
 
 
-def test_refusals():
-    with pytest.raises(ValueError, match="rigid normal"):
+def test_refusals(monkeypatch):
+    from vbi_exudyn.solvers import condensation
+
+    monkeypatch.setattr(condensation.solver, "DENSE_PROPAGATION_MAX_DOF", 0)
+    with pytest.raises(ValueError, match="compact path only"):
         solve(_scenario(contact=HertzContact(), duration=0.02), "condensation",
               options=SolverOptions(dt=DT / 4))
+    monkeypatch.undo()
     with pytest.raises(ValueError, match="explicitly"):
         solve(_scenario(duration=0.1, speed=kmh(30)), "condensation",
               options=SolverOptions(dt=0.01))
@@ -263,3 +267,23 @@ def test_deck_reaction_of_a_longitudinal_creep_force_at_a_node():
         dof = np.flatnonzero((cm.fe.dof_node == node) & (cm.fe.dof_component == comp))
         expected[dof] = value
     np.testing.assert_allclose(f, expected, atol=1e-9 * 1e3)
+
+
+#: [-] Hertz against rigid normal contact with creep: the Hertz deflection (0.1 mm) changes the
+#: wheelsets' lateral and yaw motion by 1e-4 of it (measured 1.1e-4 .. 1.8e-4)
+HERTZ_RIGID_TOLERANCE = 1e-3
+
+
+def test_hertz_normal_contact_with_creep_follows_the_rigid_one():
+    """Creep beside Hertz's normal contact (the compact path): on the balanced curve the
+    wheelsets' lateral and yaw motion and the car body's are those of rigid normal contact to
+    1e-3 (the Hertz deflection is 1e-4 m), its normal rows the Hertz gaps."""
+    sc = _scenario(bridge=_bridge(radius=2500.0, cant="balanced"), duration=0.3)
+    rigid = solve(sc, "condensation", options=SolverOptions(dt=DT / 4))
+    hertz = solve(dataclasses.replace(sc, contact=HertzContact()), "condensation",
+                  options=SolverOptions(dt=DT / 4))
+    for name in ("wheelset1.z", "wheelset4.z", "car.z", "wheelset1.psi"):
+        a, b = _dof(rigid, name), _dof(hertz, name)
+        assert np.abs(a - b).max() <= HERTZ_RIGID_TOLERANCE * np.abs(a).max(), name
+    np.testing.assert_allclose(hertz.wheel_lateral_forces.sum(axis=-1),
+                               hertz.contact_forces[..., 2], rtol=1e-12, atol=1e-9)

@@ -69,7 +69,8 @@ import numpy as np
 
 from vbi_exudyn.assembly.contact import rail_geometry
 from vbi_exudyn.assembly.coupled import MAX_CONTACTS, CoupledModel
-from vbi_exudyn.solvers.condensation.laws import RigidLaw
+from vbi_exudyn.solvers.condensation.elastic import ElasticCompactOperators
+from vbi_exudyn.solvers.condensation.laws import HertzLaw, RigidLaw
 from vbi_exudyn.solvers.condensation.operators import _CompactOperators, _LargeOperators
 from vbi_exudyn.solvers.condensation.step import _CompactLoop, _LargeLoop
 from vbi_exudyn.specs.contact import is_rigid
@@ -276,10 +277,6 @@ class CreepLaw(RigidLaw):
 
     def __init__(self, cm: CoupledModel, scenario) -> None:
         super().__init__(cm, scenario)
-        if not is_rigid(scenario.contact):
-            raise ValueError(f"`Scenario.contact` = {scenario.contact!r} with creep: the "
-                             "condensation solver implements creep with the rigid normal "
-                             "contact only; give contact='rigid', or solver='exudyn'")
         self.cm = cm
         N = np.array([(a.lam.start, a.lam.start + 1) for a in cm.ws_axles], dtype=int)
         self.creep = CreepForces(cm, scenario.creep, cm.lam0[N.ravel()])
@@ -569,9 +566,113 @@ CreepLaw.compact_step = _CreepCompactLoop
 CreepLaw.large_step = _CreepLargeLoop
 
 
+class _CreepElasticCompactOperators(_ReleasedRows, ElasticCompactOperators):
+    """The elastic compact operators (:class:`~.elastic.ElasticCompactOperators`: the normal
+    rows at position level, Newton) with the released rows (:class:`_ReleasedRows`)."""
+
+    def __init__(self, cm, lay, blocks, G_V, *, nm, grid, law) -> None:
+        ElasticCompactOperators.__init__(self, cm, lay, blocks, G_V, nm=nm, grid=grid, law=law)
+
+
+class HertzCreepLaw(CreepLaw, HertzLaw):
+    """Hertz normal contact (:class:`~.laws.HertzLaw`) with the lateral contact as creep
+    forces (module docstring): the normal rows are the Hertz gaps, the released rows the
+    creep's prescribed forces; the compact path only."""
+
+    name = "hertz+creep"
+
+    def compact_operators(self, cm, lay, blocks, G_V, *, nm, grid):
+        self.check_step(nm.h)
+        self.wheel_history = np.zeros((grid.steps + 1, len(self.free), 2))
+        return _CreepElasticCompactOperators(cm, lay, blocks, G_V, nm=nm, grid=grid, law=self)
+
+    def large_operators(self, cm, lay, blocks, G_V, *, nm, grid):
+        raise ValueError("`Scenario.creep` with `Scenario.contact` = HertzContact on a large "
+                         "bridge: the condensation solver has creep with Hertz contact on its "
+                         "compact path only (bridges of up to DENSE_PROPAGATION_MAX_DOF reduced "
+                         "DOFs); use contact='rigid' here, fewer spans, or solver='exudyn'")
+
+    def hertz_static(self, q: np.ndarray, r: np.ndarray, yd: np.ndarray) -> np.ndarray:
+        """The vehicles' static equilibrium with Hertz springs and the creep law, from ``q``
+        near it: Newton on K q - W_N F_H(delta(q)) - F - f(q) = 0 (the creep law's Jacobian
+        by finite differences at the Hertz loads), backtracking on the residual."""
+        cm, c = self.cm, self.creep
+        n, N = cm.n_V, c.N.ravel()
+        WN, WT = cm.W_V[:, N], cm.W_V[:, c.T]
+        E = np.zeros((n, len(c.T)))
+        E[c.psi, np.arange(len(c.T))] = 1.0
+
+        def residual(q):
+            f_n, k = self.force_and_stiffness(-(WN.T @ q - r[N]))
+            base, D = c.affine(WT.T @ q - r[c.T], q[c.psi], f_n.reshape(-1, 2), yd=yd,
+                               linear=False)
+            return cm.K_V @ q - WN @ f_n - cm.F_V - (WT @ base[0] + E @ base[1]), D, k
+
+        scale = float(np.abs(cm.lam0[N]).max())
+        res, D, k = residual(q)
+        for _ in range(STATIC_MAX_ITERATIONS):
+            if np.abs(res).max() <= STATIC_TOLERANCE * scale:
+                return q
+            lat_q = D[0, 0][:, None] * WT.T + D[0, 1][:, None] * E.T
+            yaw_q = D[1, 0][:, None] * WT.T + D[1, 1][:, None] * E.T
+            J = cm.K_V + (WN * k) @ WN.T - (WT @ lat_q + E @ yaw_q)
+            step = np.linalg.solve(J, -res)
+            norm, alpha = float(res @ res), 1.0
+            while True:
+                q_try = q + alpha * step
+                res_try, D_try, k_try = residual(q_try)
+                if float(res_try @ res_try) < (1.0 - 1e-4 * alpha) * norm or alpha < STATIC_MIN_STEP:
+                    break
+                alpha *= 0.5
+            q, res, D, k = q_try, res_try, D_try, k_try
+        raise RuntimeError("creep with Hertz contact: the vehicles' static equilibrium did not "
+                           f"converge in {STATIC_MAX_ITERATIONS} Newton iterations (largest "
+                           f"force residual {np.abs(res).max():.3e} N); use contact='rigid' or "
+                           "solver='exudyn'")
+
+    def initial_state(self, cm: CoupledModel, rigid_state, accelerations):
+        """Hertz's static state (:meth:`~.laws.HertzLaw.initial_state`, the tangential row
+        rigid) brought to the static equilibrium with the creep law (:meth:`hertz_static`),
+        then the accelerations with the Hertz normal forces and the creep's lateral
+        resultants prescribed and its yaw moments and deck reactions applied.  Without rail
+        profiles ``cm.q0_V`` becomes this equilibrium (the Result's ``vehicle_equilibrium``)."""
+        q_V, v_V, _a, q_B, v_B, _aB, lam = HertzLaw.initial_state(self, cm, rigid_state,
+                                                                  accelerations)
+        c, m = self.creep, cm.n_lambda
+        N = c.N.ravel()
+        WN, WT = cm.W_V[:, N], cm.W_V[:, c.T]
+        r = cm.excitation_start[0]
+        yd = WT.T @ v_V
+        q_V = self.hertz_static(q_V, r, yd)
+        lam = lam.copy()
+        lam[N] = self.force_and_stiffness(-(WN.T @ q_V - r[N]))[0]
+        self.load = lam[N].copy()
+        if cm.profiles is None and cm.hunting is None:
+            cm.q0_V[:] = q_V
+        g, gd = np.zeros(m), np.zeros(m)
+        g[c.T], gd[c.T] = WT.T @ q_V - r[c.T], yd
+        lateral, yaw, wheel, fx = self.state_forces(q_V, v_V, g, gd, lam, longitudinal=True)
+        E = np.zeros((cm.n_V, len(c.T)))
+        E[c.psi, np.arange(len(c.T))] = 1.0
+        rows = np.concatenate([N, c.T])
+        a_V, a_B, lam_out = accelerations(cm, 0.0, q_V, v_V, q_B, v_B,
+                                          excitation=cm.excitation_start,
+                                          prescribed=(rows, np.concatenate([lam[N], lateral])),
+                                          extra_force=E @ yaw,
+                                          extra_bridge_force=self.deck_force(0.0, fx))
+        if self.wheel_history is not None:
+            self.wheel_history[0] = wheel
+        return q_V, v_V, a_V, q_B, v_B, a_B, lam_out
+
+
+HertzCreepLaw.compact_step = _CreepCompactLoop
+
+
 def creep_law(cm: CoupledModel, scenario) -> CreepLaw:
-    """The lateral law of a scenario with ``Scenario.creep`` (rigid normal contact)."""
-    return CreepLaw(cm, scenario)
+    """The lateral law of a scenario with ``Scenario.creep``: with rigid normal contact
+    (:class:`CreepLaw`) or Hertz's (:class:`HertzCreepLaw`)."""
+    return (CreepLaw if is_rigid(scenario.contact) else HertzCreepLaw)(cm, scenario)
 
 
-__all__ = ["MAX_CREEP_STEP_FRACTION", "CreepForces", "CreepLaw", "creep_law", "she_factor"]
+__all__ = ["MAX_CREEP_STEP_FRACTION", "CreepForces", "CreepLaw", "HertzCreepLaw", "creep_law",
+           "she_factor"]
