@@ -44,9 +44,12 @@ wheelset displaced toward +Z^t closes the RIGHT wheel's flange on the right rail
 The wheel's lateral force Y = F_y + Y_grav + Y_flange (``Result.wheel_lateral_forces``); the
 wheelset's resultant Y_r + Y_l is the released row's prescribed multiplier (so it acts on the
 wheelset and, equal and opposite, on the bridge through the same rail rows as the paper's
-tangential force); the yaw moment l_a (F_x,r - F_x,l) + M_r + M_l acts on the wheelset only
-(its reaction, the longitudinal couple on the two rails, is not applied to the deck: a yaw
-torque of a few kN m on a beam model).
+tangential force); the yaw moment l_a (F_x,r - F_x,l) + M_r + M_l acts on the wheelset, and
+the reactions -F_x,r, -F_x,l act on the deck along the track tangent at the two rail heads
+(:func:`tangent_rows`: the deck's longitudinal load and yaw couple, which dominates its small
+radial response on a balanced curve); the spin moments' reactions (a few N m) are not applied.
+The normal contact is rigid (:class:`CreepLaw`) or Hertz's (:class:`HertzCreepLaw`, the
+compact path).
 
 In the Newmark step the lateral law is explicit with one correction (a predictor-corrector on
 the force, the step's contact-space operators reused): pass 1 evaluates it at the state the
