@@ -287,3 +287,24 @@ def test_hertz_normal_contact_with_creep_follows_the_rigid_one():
         assert np.abs(a - b).max() <= HERTZ_RIGID_TOLERANCE * np.abs(a).max(), name
     np.testing.assert_allclose(hertz.wheel_lateral_forces.sum(axis=-1),
                                hertz.contact_forces[..., 2], rtol=1e-12, atol=1e-9)
+
+
+def test_static_forces_are_the_creep_equilibrium():
+    """The Result's static contact forces and vehicle equilibrium are the creep start's (not
+    the paper's constraint's): on a smooth curve the first sample equals them, and the
+    coefficients are Kalker's at those wheel loads."""
+    sc = _scenario(bridge=_bridge(radius=2500.0, cant="balanced"), duration=0.05)
+    r = solve(sc, "condensation", options=SolverOptions(dt=DT))
+    np.testing.assert_allclose(r.contact_forces[0], r.static_contact_forces, rtol=1e-12)
+    assert np.abs(r.vehicle_displacement[0]).max() < 1e-12
+    cm = CoupledModel(sc)
+    law = CreepLaw(cm, sc)
+    law.initial_state(cm, *_initial(cm))
+    np.testing.assert_allclose(law.creep.load.ravel(), r.static_contact_forces[:, :2].ravel(),
+                               rtol=1e-8)
+
+
+def _initial(cm):
+    from vbi_exudyn.solvers.condensation.initial import constrained_accelerations, initial_state
+
+    return initial_state(cm), constrained_accelerations

@@ -93,6 +93,11 @@ SHE_TINY_LIMIT = 1e-300
 #: [m], [rad] steps of the finite differences that linearise the law about a state for the
 #: static equilibrium: the law is affine on each piece of (K7), so any step inside it is exact
 LINEARISATION_STEP = 1e-6
+#: [-] iterations of the static equilibrium with Kalker's coefficients at its own wheel loads
+#: (each moves them by ~1e-3 of the previous change: 3 settle them to 1e-9)
+LOAD_ITERATIONS = 6
+#: [-] wheel-load change, relative to the largest load, at which that iteration stops
+LOAD_TOLERANCE = 1e-9
 #: [-] most Newton iterations of the static equilibrium with the creep law
 STATIC_MAX_ITERATIONS = 100
 #: [-] smallest step fraction of its backtracking line search (then the step is taken anyway)
@@ -143,24 +148,28 @@ class CreepForces:
         self.T, self.N = np.array(T, dtype=int), np.array(N, dtype=int).reshape(-1, 2)
         self.psi = np.array(psi, dtype=int)
         self.r0, self.la = np.array(r0), np.array(la)
-        self.load = np.asarray(static_loads, dtype=float).reshape(-1, 2)
-        if len(self.T) and not (self.load > 0.0).all():
-            raise ValueError(f"`Scenario.creep`: a wheel carries {self.load.min():.4g} N in the "
-                             "static equilibrium on the rigid curve (the rail holds it in "
-                             "tension); creep needs every wheel loaded: cant the curve or "
-                             "lower the speed")
-        coef = [[spec.coefficients(p, r) for p in pair] for pair, r in zip(self.load, self.r0,
-                                                                           strict=True)]
-        for name in ("f11", "f22", "f23", "f33"):
-            setattr(self, name, np.array([[getattr(c, name) for c in pair] for pair in coef])
-                    .reshape(-1, 2))
-        self._law = self._linear_law()
+        self.set_loads(static_loads)
         self._state = np.zeros((len(self.T), 4))
         self._state[:, 3] = 1.0
         self._saturated = spec.saturation == "shen-hedrick-elkins"
         gam = spec.conicity
         self._sign_gamma = WHEEL_SIGN * gam  # (K6): N (+-gamma + gamma y / l_a)
         self._gamma_la = gam / self.la[:, None] * np.ones(2)
+
+    def set_loads(self, static_loads: np.ndarray) -> None:
+        """Kalker's coefficients at the wheels' static loads (K, 2) [N] (and the law's matrix)."""
+        self.load = np.asarray(static_loads, dtype=float).reshape(-1, 2)
+        if len(self.T) and not (self.load > 0.0).all():
+            raise ValueError(f"`Scenario.creep`: a wheel carries {self.load.min():.4g} N in the "
+                             "static equilibrium on the rigid curve (the rail holds it in "
+                             "tension); creep needs every wheel loaded: cant the curve or "
+                             "lower the speed")
+        coef = [[self.spec.coefficients(p, r) for p in pair]
+                for pair, r in zip(self.load, self.r0, strict=True)]
+        for name in ("f11", "f22", "f23", "f33"):
+            setattr(self, name, np.array([[getattr(c, name) for c in pair] for pair in coef])
+                    .reshape(-1, 2))
+        self._law = self._linear_law()
 
     def _linear_law(self) -> np.ndarray:
         """(K, 6, 4): (K1)-(K4) as the map from [y, xi_y, w, 1] (w = yaw rate / v - 1 / R) to
@@ -397,8 +406,16 @@ class CreepLaw(RigidLaw):
         WT = cm.W_V[:, c.T]
         r = cm.excitation_start[0]
         yd = WT.T @ v_V  # the start's lateral velocities (following the rails' alignment)
-        q0, lam0 = self.static_equilibrium(cm.q0_V, cm.lam0[N], np.zeros(m),
-                                           np.zeros(len(c.T)))
+        # the coefficients at the wheels' loads of this equilibrium (a fixed point: the loads
+        # move by ~1 % from the constraint's, the coefficients by 2/3 of that)
+        q0, lam0 = cm.q0_V, cm.lam0[N]
+        for _ in range(LOAD_ITERATIONS):
+            q0, lam_new = self.static_equilibrium(q0, lam0, np.zeros(m), np.zeros(len(c.T)))
+            settled = np.abs(lam_new - c.load.ravel()).max() <= LOAD_TOLERANCE * c.load.max()
+            lam0 = lam_new
+            if settled:
+                break
+            c.set_loads(lam_new)
         cm.q0_V[:] = q0
         lam_n = lam[N]
         if cm.scenario.entry != "sudden" and cm.profiles is None and cm.hunting is None:
@@ -419,6 +436,11 @@ class CreepLaw(RigidLaw):
         if self.wheel_history is not None:
             self.wheel_history[0] = wheel
         return q_V, v_V, a_V, q_B, v_B, a_B, lam_out
+
+    def contact_state(self, cm: CoupledModel, lam: np.ndarray):
+        """No state of its own (rigid normal contact: the Result derives it); the static
+        multipliers are those of the creep start, the recorded ones at t = 0."""
+        return None, lam[0].copy()
 
     def wheel_lateral_forces(self, every: int, count: int) -> np.ndarray:
         """(count, K, 2) [N] the recorded samples (every ``every``-th step) of each wheel's
@@ -583,6 +605,7 @@ class HertzCreepLaw(CreepLaw, HertzLaw):
     creep's prescribed forces; the compact path only."""
 
     name = "hertz+creep"
+    contact_state = HertzLaw.contact_state  # the Hertz state, the static multipliers at t = 0
 
     def compact_operators(self, cm, lay, blocks, G_V, *, nm, grid):
         self.check_step(nm.h)
@@ -646,9 +669,13 @@ class HertzCreepLaw(CreepLaw, HertzLaw):
         WN, WT = cm.W_V[:, N], cm.W_V[:, c.T]
         r = cm.excitation_start[0]
         yd = WT.T @ v_V
-        q_V = self.hertz_static(q_V, r, yd)
         lam = lam.copy()
-        lam[N] = self.force_and_stiffness(-(WN.T @ q_V - r[N]))[0]
+        for _ in range(LOAD_ITERATIONS):  # the coefficients at this equilibrium's loads
+            q_V = self.hertz_static(q_V, r, yd)
+            lam[N] = self.force_and_stiffness(-(WN.T @ q_V - r[N]))[0]
+            if np.abs(lam[N] - c.load.ravel()).max() <= LOAD_TOLERANCE * c.load.max():
+                break
+            c.set_loads(lam[N])
         self.load = lam[N].copy()
         if cm.profiles is None and cm.hunting is None:
             cm.q0_V[:] = q_V
