@@ -65,7 +65,7 @@ class Study:
 #: [-] the issue's tolerance on the pure-rolling position
 CURVING_TOLERANCE = 0.05
 #: [-] creep against the constraint on the deck's peak |radial| midspan displacement (measured
-#: 0.3 %)
+#: 0.25 %)
 RADIAL_TOLERANCE = 0.05
 #: the quick variant: coarser mesh and step
 QUICK = {"elements": 6, "dt": 1e-3}
