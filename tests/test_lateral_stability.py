@@ -1,0 +1,166 @@
+"""Lateral stability on rigid track (vbi_exudyn.stability) against closed forms: Klingel's
+kinematic wavelength, the free wheelset's instability, Routh-Hurwitz for Wickens' wheelset, the
+linear equations as the Jacobian of the nonlinear forces, and the time simulation's onset of
+hunting at the eigenvalues' critical speed."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from vbi_exudyn.library.vehicles import zhai_passenger
+from vbi_exudyn.stability import (
+    bogie,
+    critical_speed,
+    free_wheelset,
+    growth_rate,
+    least_damped,
+    massless_yaw_critical_speed,
+    simulate,
+    sprung_wheelset,
+    wavelength,
+    wheelset_hurwitz,
+)
+from vbi_exudyn.stability._standin import CreepContact
+from vbi_exudyn.stability.eigen import largest_real_part
+from vbi_exudyn.stability.nonlinear import generalized_forces, she_factor
+
+#: [kg m^2] Zhai's wheelset yaw inertia (set B, J_z)
+YAW_INERTIA = 915.0
+#: [-] the issue's tolerance on the wavelength against Klingel's
+KLINGEL_TOL = 1e-2
+#: [-] the issue's tolerance of the time simulation's onset against the eigenvalues' critical speed
+ONSET_TOL = 5e-2
+
+
+@pytest.fixture(scope="module")
+def car():
+    return zhai_passenger()
+
+
+def test_massless_free_wheelset_hunts_at_klingels_wavelength(car):
+    """The free wheelset in the massless limit follows Klingel's motion exactly: its
+    eigenvalue's wavelength 2 pi v / omega is 2 pi sqrt(r0 l_a / gamma) at any speed (up to the
+    gravitational stiffness's W gamma / l_a against the creep forces, ~1e-7: measured 2.5e-7)."""
+    ws = free_wheelset(car, CreepContact(), yaw_inertia=YAW_INERTIA, mass_scale=1e-6)
+    for v in (10.0, 50.0, 100.0):
+        assert least_damped(ws, v).wavelength / ws.klingel_wavelength() - 1 == pytest.approx(
+            0, abs=1e-5)
+
+
+def test_free_wheelset_with_inertia_hunts_at_klingels_wavelength_at_low_speed(car):
+    """With Zhai's mass and yaw inertia the wavelength departs from Klingel's as m v^2 / f
+    (measured +3.6e-4 at 20 m/s, +1.3e-2 at 50 m/s); at 5 m/s within the issue's 1 % by far
+    (measured 3e-6), in the eigenvalues and in the nonlinear time simulation (at 10 m/s from
+    1 mm: measured 2.9e-5)."""
+    ws = free_wheelset(car, CreepContact(), yaw_inertia=YAW_INERTIA)
+    assert abs(least_damped(ws, 5.0).wavelength / ws.klingel_wavelength() - 1) < KLINGEL_TOL / 100
+    run = simulate(ws, 10.0, duration=8.0, initial={"y": 1e-3})
+    assert abs(wavelength(run, "y") / ws.klingel_wavelength() - 1) < KLINGEL_TOL / 10
+
+
+def test_free_wheelset_without_gravitational_stiffness_is_unstable_at_every_speed(car):
+    """Wickens (2003, Sec. 4.2): with no suspension and no gravitational stiffness the
+    quartic's a1 vanishes and H3 = -a0 a3^2 < 0: unstable at every speed."""
+    ws = dataclasses.replace(free_wheelset(car, CreepContact(), yaw_inertia=YAW_INERTIA),
+                             lateral_gravity=0.0)
+    assert all(largest_real_part(ws, v) > 0 for v in np.geomspace(0.5, 300.0, 30))
+
+
+def _params(ws, *, ky, kpsi):
+    f = ws.creep
+    return dict(lateral_stiffness=ky, yaw_stiffness=kpsi, f11=f.f11, f22=f.f22,
+                wheel_radius=ws.wheel_radius, half_gauge=ws.half_gauge,
+                conicity=ws.contact.conicity, axle_load=2 * ws.wheel_load)
+
+
+@pytest.mark.parametrize("ky, kpsi", [(0.0, 1e5), (1e6, 1e6), (1e7, 1e6), (1e7, 1e4)])
+def test_critical_speed_from_eigenvalues_is_routh_hurwitz(car, ky, kpsi):
+    """Wickens' wheelset without spin: the eigenvalue bisection against the sign change of the
+    Hurwitz determinant written from the parameters (eigen.wheelset_hurwitz), both to 1e-6."""
+    ws = sprung_wheelset(car, CreepContact(spin=False), yaw_inertia=YAW_INERTIA,
+                         lateral_stiffness=ky, yaw_stiffness=kpsi)
+    vc = critical_speed(ws, np.linspace(0.5, 2000.0, 400))
+    h = lambda v: wheelset_hurwitz(speed=v, mass=car.wheelset_mass,  # noqa: E731
+                                   yaw_inertia=YAW_INERTIA, **_params(ws, ky=ky, kpsi=kpsi))
+    assert h(vc * (1 - 1e-4)) > 0 > h(vc * (1 + 1e-4))
+
+
+def test_critical_speed_without_yaw_inertia_is_the_closed_form(car):
+    """In the limit of no yaw inertia the critical speed is eigen.massless_yaw_critical_speed's
+    closed form (measured 6e-7 relative at I = 1e-3 kg m^2), and a yaw stiffness beyond
+    2 f11 sqrt(l_a^3 gamma / r0) makes the wheelset stable at every speed."""
+    for ky, kpsi in ((0.0, 1e5), (1e7, 1e6)):
+        ws = sprung_wheelset(car, CreepContact(spin=False), yaw_inertia=1e-3,
+                             lateral_stiffness=ky, yaw_stiffness=kpsi)
+        ref = massless_yaw_critical_speed(mass=car.wheelset_mass, **_params(ws, ky=ky, kpsi=kpsi))
+        assert critical_speed(ws, np.linspace(0.5, 2000.0, 400)) == pytest.approx(ref, rel=1e-5)
+    stiff = sprung_wheelset(car, CreepContact(spin=False), yaw_inertia=1e-3,
+                            lateral_stiffness=0.0, yaw_stiffness=1e7)
+    assert massless_yaw_critical_speed(mass=car.wheelset_mass,
+                                       **_params(stiff, ky=0.0, kpsi=1e7)) == np.inf
+    assert critical_speed(stiff, np.linspace(0.5, 2000.0, 400)) is None
+
+
+@pytest.mark.parametrize("spin", [True, False])
+def test_linear_matrices_are_the_jacobian_of_the_nonlinear_forces(car, spin):
+    """The eigenvalue model's C_creep / v and K_creep (systems.py, assembled per wheelset) and
+    the time simulation's forces per wheel (nonlinear.py, written separately) agree: central
+    differences of the unsaturated forces at the equilibrium, to round-off (1e-6)."""
+    contact = CreepContact(spin=spin, saturation="linear")
+    b = bogie(car, contact, yaw_inertia=YAW_INERTIA)
+    v, n, h = 80.0, b.n, 1e-7
+    jq, jdq = np.zeros((n, n)), np.zeros((n, n))
+    for j in range(n):
+        e = np.zeros(n)
+        e[j] = h
+        jq[:, j] = (generalized_forces(b, v, e, 0 * e) - generalized_forces(b, v, -e, 0 * e)) / 2 / h
+        jdq[:, j] = (generalized_forces(b, v, 0 * e, e) - generalized_forces(b, v, 0 * e, -e)) / 2 / h
+    scale_k, scale_c = np.abs(b.creep_stiffness()).max(), np.abs(b.creep_damping()).max() / v
+    assert np.abs(jq + b.creep_stiffness()).max() < 1e-6 * scale_k
+    assert np.abs(jdq + b.creep_damping() / v).max() < 1e-6 * scale_c
+
+
+def test_shen_hedrick_elkins_factor():
+    """F'/F = 1 - u/3 + u^2/27 below u = 3, 1/u beyond: continuous at 3 with value and slope
+    (F' = mu Q there, d F'/du = 0), 1 at u -> 0."""
+    u = np.array([1e-9, 1.0, 3.0 - 1e-9, 3.0 + 1e-9, 6.0])
+    f = she_factor(u)
+    assert f[0] == pytest.approx(1.0)
+    assert f[1] == pytest.approx(1 - 1 / 3 + 1 / 27)
+    assert f[2] == pytest.approx(f[3]) and f[3] == pytest.approx(1 / 3)
+    assert f[4] * 6.0 == pytest.approx(1.0)
+    du = 1e-4
+    assert (she_factor(3 - du) * (3 - du) - she_factor(3 - 2 * du) * (3 - 2 * du)) / du == \
+        pytest.approx(0, abs=1e-3)
+
+
+def test_time_simulation_onset_brackets_the_critical_speed(car):
+    """Bogie of Zhai's car under a body that does not move laterally: a 0.01 mm disturbance
+    decays at 0.97 v_c and grows at 1.03 v_c, so the onset of the limit cycle lies within 3 % of
+    the eigenvalues' critical speed (the issue's 5 %); the growth rates match the least damped
+    eigenvalue's real part to ~10 % (saturation lowers the creep forces by ~u/3 at small u)."""
+    b = bogie(car, CreepContact(), yaw_inertia=YAW_INERTIA)
+    vc = critical_speed(b, np.linspace(10.0, 400.0, 40))
+    for factor, grows in ((1 - 0.6 * ONSET_TOL, False), (1 + 0.6 * ONSET_TOL, True)):
+        run = simulate(b, factor * vc, duration=8.0, initial={"y_1": 1e-5})
+        sigma = growth_rate(run.t, run.lateral("y_1"))
+        assert (sigma > 0) == grows
+        assert sigma == pytest.approx(least_damped(b, factor * vc).eigenvalue.real, rel=0.2)
+
+
+@pytest.mark.slow
+def test_hunting_grows_into_a_limit_cycle_on_the_flange(car):
+    """Above the critical speed the hunting grows into a limit cycle: at 1.1 v_c from 1 mm, the
+    peak lateral displacement of the last two 4 s windows agrees within 1 % (stationary) and
+    exceeds the flangeway clearance (the flange bounds it)."""
+    contact = CreepContact()
+    b = bogie(car, contact, yaw_inertia=YAW_INERTIA)
+    vc = critical_speed(b, np.linspace(10.0, 400.0, 40))
+    run = simulate(b, 1.1 * vc, duration=20.0, initial={"y_1": 1e-3})
+    y, t = np.abs(run.lateral("y_1")), run.t
+    last, before = y[t > t[-1] - 4.0].max(), y[(t > t[-1] - 8.0) & (t <= t[-1] - 4.0)].max()
+    assert last == pytest.approx(before, rel=1e-2)
+    assert last > contact.flange_clearance
