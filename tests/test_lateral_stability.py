@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from vbi_exudyn.library.vehicles import zhai_passenger
+from vbi_exudyn.specs.creep import CreepContact
 from vbi_exudyn.stability import (
     bogie,
     critical_speed,
@@ -23,7 +24,6 @@ from vbi_exudyn.stability import (
     wavelength,
     wheelset_hurwitz,
 )
-from vbi_exudyn.stability._standin import CreepContact
 from vbi_exudyn.stability.eigen import largest_real_part
 from vbi_exudyn.stability.nonlinear import generalized_forces, she_factor
 
@@ -44,7 +44,7 @@ def test_massless_free_wheelset_hunts_at_klingels_wavelength(car):
     """The free wheelset in the massless limit follows Klingel's motion exactly: its
     eigenvalue's wavelength 2 pi v / omega is 2 pi sqrt(r0 l_a / gamma) at any speed (up to the
     gravitational stiffness's W gamma / l_a against the creep forces, ~1e-7: measured 2.5e-7)."""
-    ws = free_wheelset(car, CreepContact(), yaw_inertia=YAW_INERTIA, mass_scale=1e-6)
+    ws = free_wheelset(car, CreepContact(), mass_scale=1e-6)
     for v in (10.0, 50.0, 100.0):
         assert least_damped(ws, v).wavelength / ws.klingel_wavelength() - 1 == pytest.approx(
             0, abs=1e-5)
@@ -55,7 +55,7 @@ def test_free_wheelset_with_inertia_hunts_at_klingels_wavelength_at_low_speed(ca
     (measured +3.6e-4 at 20 m/s, +1.3e-2 at 50 m/s); at 5 m/s within the issue's 1 % by far
     (measured 3e-6), in the eigenvalues and in the nonlinear time simulation (at 10 m/s from
     1 mm: measured 2.9e-5)."""
-    ws = free_wheelset(car, CreepContact(), yaw_inertia=YAW_INERTIA)
+    ws = free_wheelset(car, CreepContact())
     assert abs(least_damped(ws, 5.0).wavelength / ws.klingel_wavelength() - 1) < KLINGEL_TOL / 100
     run = simulate(ws, 10.0, duration=8.0, initial={"y": 1e-3})
     assert abs(wavelength(run, "y") / ws.klingel_wavelength() - 1) < KLINGEL_TOL / 10
@@ -64,7 +64,7 @@ def test_free_wheelset_with_inertia_hunts_at_klingels_wavelength_at_low_speed(ca
 def test_free_wheelset_without_gravitational_stiffness_is_unstable_at_every_speed(car):
     """Wickens (2003, Sec. 4.2): with no suspension and no gravitational stiffness the
     quartic's a1 vanishes and H3 = -a0 a3^2 < 0: unstable at every speed."""
-    ws = dataclasses.replace(free_wheelset(car, CreepContact(), yaw_inertia=YAW_INERTIA),
+    ws = dataclasses.replace(free_wheelset(car, CreepContact()),
                              lateral_gravity=0.0)
     assert all(largest_real_part(ws, v) > 0 for v in np.geomspace(0.5, 300.0, 30))
 
@@ -80,7 +80,7 @@ def _params(ws, *, ky, kpsi):
 def test_critical_speed_from_eigenvalues_is_routh_hurwitz(car, ky, kpsi):
     """Wickens' wheelset without spin: the eigenvalue bisection against the sign change of the
     Hurwitz determinant written from the parameters (eigen.wheelset_hurwitz), both to 1e-6."""
-    ws = sprung_wheelset(car, CreepContact(spin=False), yaw_inertia=YAW_INERTIA,
+    ws = sprung_wheelset(car, CreepContact(spin=False),
                          lateral_stiffness=ky, yaw_stiffness=kpsi)
     vc = critical_speed(ws, np.linspace(0.5, 2000.0, 400))
     h = lambda v: wheelset_hurwitz(speed=v, mass=car.wheelset_mass,  # noqa: E731
@@ -110,7 +110,7 @@ def test_linear_matrices_are_the_jacobian_of_the_nonlinear_forces(car, spin):
     the time simulation's forces per wheel (nonlinear.py, written separately) agree: central
     differences of the unsaturated forces at the equilibrium, to round-off (1e-6)."""
     contact = CreepContact(spin=spin, saturation="linear")
-    b = bogie(car, contact, yaw_inertia=YAW_INERTIA)
+    b = bogie(car, contact)
     v, n, h = 80.0, b.n, 1e-7
     jq, jdq = np.zeros((n, n)), np.zeros((n, n))
     for j in range(n):
@@ -142,7 +142,7 @@ def test_time_simulation_onset_brackets_the_critical_speed(car):
     decays at 0.97 v_c and grows at 1.03 v_c, so the onset of the limit cycle lies within 3 % of
     the eigenvalues' critical speed (the issue's 5 %); the growth rates match the least damped
     eigenvalue's real part to ~10 % (saturation lowers the creep forces by ~u/3 at small u)."""
-    b = bogie(car, CreepContact(), yaw_inertia=YAW_INERTIA)
+    b = bogie(car, CreepContact())
     vc = critical_speed(b, np.linspace(10.0, 400.0, 40))
     for factor, grows in ((1 - 0.6 * ONSET_TOL, False), (1 + 0.6 * ONSET_TOL, True)):
         run = simulate(b, factor * vc, duration=8.0, initial={"y_1": 1e-5})
@@ -157,7 +157,7 @@ def test_hunting_grows_into_a_limit_cycle_on_the_flange(car):
     peak lateral displacement of the last two 4 s windows agrees within 1 % (stationary) and
     exceeds the flangeway clearance (the flange bounds it)."""
     contact = CreepContact()
-    b = bogie(car, contact, yaw_inertia=YAW_INERTIA)
+    b = bogie(car, contact)
     vc = critical_speed(b, np.linspace(10.0, 400.0, 40))
     run = simulate(b, 1.1 * vc, duration=20.0, initial={"y_1": 1e-3})
     y, t = np.abs(run.lateral("y_1")), run.t

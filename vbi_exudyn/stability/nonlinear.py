@@ -34,8 +34,8 @@ SHE_SLIDING = 3.0
 #: [-] relative and [m, rad] absolute tolerances of the integrator: the growth rates compared
 #: with the eigenvalues are ~1e-2 1/s near onset, resolved to ~1e-5 1/s at these
 RTOL, ATOL = 1e-8, 1e-12
-#: [s] largest integrator step: 1/20 of the shortest period the flange spring can excite
-#: (k_f = 1e8 N/m on a 1.4 t wheelset: 43 Hz)
+#: [s] largest integrator step: below 1/20 of the shortest period of the models' springs
+#: (primary lateral 1e7 N/m or a 1e8 N/m flange on a 1.4 t wheelset: 13-43 Hz)
 MAX_STEP = 1e-3
 #: [-] share of the peaks, counted from the start, left out of the growth-rate fit (the
 #: transient of the initial disturbance's other modes)

@@ -42,8 +42,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vbi_exudyn.specs.creep import CreepContact, KalkerCoefficients
 from vbi_exudyn.specs.vehicle import Car3D
-from vbi_exudyn.stability._standin import CreepContact, KalkerCoefficients
 from vbi_exudyn.units import STANDARD_GRAVITY
 
 
@@ -135,11 +135,21 @@ def _contact(car: Car3D, contact: CreepContact, wheel_load: float | None) -> dic
                 lateral_gravity=gravitational_stiffness(2 * q, contact.conicity, car.half_gauge))
 
 
-def free_wheelset(car: Car3D, contact: CreepContact, *, yaw_inertia: float,
+def _yaw_inertia(car: Car3D, yaw_inertia: float | None) -> float:
+    """The wheelset yaw inertia [kg m^2]: ``yaw_inertia`` if given, else the car's."""
+    value = car.wheelset_yaw_inertia if yaw_inertia is None else yaw_inertia
+    if value is None or not value > 0:
+        raise ValueError(f"{car.name}: `wheelset_yaw_inertia` = {car.wheelset_yaw_inertia!r} "
+                         "and no `yaw_inertia` given: a lateral model needs the wheelset's yaw "
+                         "inertia [kg m^2] (dataclasses.replace(car, wheelset_yaw_inertia=...))")
+    return float(value)
+
+
+def free_wheelset(car: Car3D, contact: CreepContact, *, yaw_inertia: float | None = None,
                   wheel_load: float | None = None, mass_scale: float = 1.0) -> LateralSystem:
     """A wheelset on the rails alone: ``mass_scale`` scales its mass and yaw inertia (a small one
     approaches the massless limit in which it follows Klingel's motion exactly)."""
-    mass = mass_scale * np.diag([car.wheelset_mass, yaw_inertia])
+    mass = mass_scale * np.diag([car.wheelset_mass, _yaw_inertia(car, yaw_inertia)])
     zero = np.zeros((2, 2))
     return LateralSystem(name="free wheelset", dofs=("y", "psi"), mass=mass, damping=zero,
                          stiffness=zero, wheelsets=(WheelsetDofs(0, 1),),
@@ -152,7 +162,7 @@ def primary_yaw_stiffness(car: Car3D) -> float:
     return 2 * car.primary_stiffness[0] * car.primary_half_spacing**2
 
 
-def sprung_wheelset(car: Car3D, contact: CreepContact, *, yaw_inertia: float,
+def sprung_wheelset(car: Car3D, contact: CreepContact, *, yaw_inertia: float | None = None,
                     wheel_load: float | None = None, lateral_stiffness: float | None = None,
                     yaw_stiffness: float | None = None) -> LateralSystem:
     """Wickens' wheelset: lateral and yaw springs to a frame moving at v (default: the car's
@@ -162,7 +172,7 @@ def sprung_wheelset(car: Car3D, contact: CreepContact, *, yaw_inertia: float,
     cy, cx = 2 * car.primary_damping[2], car.primary_damping[0]
     return LateralSystem(
         name="sprung wheelset", dofs=("y", "psi"),
-        mass=np.diag([car.wheelset_mass, yaw_inertia]),
+        mass=np.diag([car.wheelset_mass, _yaw_inertia(car, yaw_inertia)]),
         damping=np.diag([cy, 2 * cx * car.primary_half_spacing**2]),
         stiffness=np.diag([ky, kpsi]), wheelsets=(WheelsetDofs(0, 1),),
         **_contact(car, contact, wheel_load))
@@ -183,7 +193,7 @@ def _spring_pair(n: int, i: int, j: int, xi: float, k_lat: float, k_yaw: float,
     return k
 
 
-def bogie(car: Car3D, contact: CreepContact, *, yaw_inertia: float,
+def bogie(car: Car3D, contact: CreepContact, *, yaw_inertia: float | None = None,
           wheel_load: float | None = None) -> LateralSystem:
     """A two-axle bogie of the car (frame lateral + yaw, wheelsets 1 (front, x = +l_t) and 2
     lateral + yaw) under a car body that moves at v without lateral motion: primary lateral
@@ -201,8 +211,9 @@ def bogie(car: Car3D, contact: CreepContact, *, yaw_inertia: float,
     k[1, 1] += 2 * ks[0] * bs**2
     c[0, 0] += 2 * cs[2]
     c[1, 1] += 2 * cs[0] * bs**2
-    mass = np.diag([car.bogie_mass, car.bogie_inertia[1], car.wheelset_mass, yaw_inertia,
-                    car.wheelset_mass, yaw_inertia])
+    iw = _yaw_inertia(car, yaw_inertia)
+    mass = np.diag([car.bogie_mass, car.bogie_inertia[1], car.wheelset_mass, iw,
+                    car.wheelset_mass, iw])
     return LateralSystem(name="bogie", dofs=dofs, mass=mass, damping=c, stiffness=k,
                          wheelsets=(WheelsetDofs(2, 3), WheelsetDofs(4, 5)),
                          **_contact(car, contact, wheel_load))
