@@ -126,8 +126,7 @@ def test_linear_matrices_are_the_jacobian_of_the_nonlinear_forces(car, spin):
 def test_shen_hedrick_elkins_factor():
     """F'/F = 1 - u/3 + u^2/27 below u = 3, 1/u beyond: continuous at 3 with value and slope
     (F' = mu Q there, d F'/du = 0), 1 at u -> 0."""
-    u = np.array([1e-9, 1.0, 3.0 - 1e-9, 3.0 + 1e-9, 6.0])
-    f = she_factor(u)
+    f = [she_factor(u) for u in (1e-9, 1.0, 3.0 - 1e-9, 3.0 + 1e-9, 6.0)]
     assert f[0] == pytest.approx(1.0)
     assert f[1] == pytest.approx(1 - 1 / 3 + 1 / 27)
     assert f[2] == pytest.approx(f[3]) and f[3] == pytest.approx(1 / 3)

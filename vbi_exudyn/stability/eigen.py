@@ -12,16 +12,14 @@ from vbi_exudyn.stability.systems import LateralSystem
 #: [-] relative width of the bracket at which the critical-speed bisection stops: 1e-6 of the
 #: speed is far below every tolerance it is compared with (1e-2 and more)
 CRITICAL_SPEED_RTOL = 1e-6
-#: [rad/s] an eigenvalue with a smaller imaginary part counts as real (not a hunting mode)
-OSCILLATORY_BELOW = 1e-9
 
 
 @dataclass(frozen=True)
 class Mode:
-    """The least damped oscillatory eigenvalue of a system at one speed."""
+    """The least damped eigenvalue of a system at one speed."""
 
     speed: float  #: [m/s]
-    eigenvalue: complex  #: [1/s] sigma + i omega, omega > 0
+    eigenvalue: complex  #: [1/s] sigma + i omega, omega >= 0
 
     @property
     def damping_ratio(self) -> float:
@@ -30,7 +28,9 @@ class Mode:
 
     @property
     def wavelength(self) -> float:
-        """2 pi v / omega [m]: the distance travelled in one period of the mode."""
+        """2 pi v / omega [m]: the distance travelled in one period of the mode (inf if real)."""
+        if self.eigenvalue.imag == 0:
+            return np.inf
         return 2 * np.pi * self.speed / self.eigenvalue.imag
 
 
@@ -40,12 +40,11 @@ def eigenvalues(system: LateralSystem, speed: float) -> np.ndarray:
 
 
 def least_damped(system: LateralSystem, speed: float) -> Mode:
-    """The oscillatory eigenvalue with the largest real part at ``speed`` [m/s]."""
+    """The eigenvalue with the largest real part at ``speed`` [m/s] (of a complex pair, the one
+    with omega > 0): the hunting mode wherever it is the first to lose stability."""
     lam = eigenvalues(system, speed)
-    osc = lam[lam.imag > OSCILLATORY_BELOW]
-    if osc.size == 0:
-        raise ValueError(f"{system.name} at {speed} m/s has no oscillatory mode")
-    return Mode(speed, complex(osc[np.argmax(osc.real)]))
+    top = lam[np.argmax(lam.real)]
+    return Mode(speed, complex(top.real, abs(top.imag)))
 
 
 def largest_real_part(system: LateralSystem, speed: float) -> float:
@@ -54,7 +53,7 @@ def largest_real_part(system: LateralSystem, speed: float) -> float:
 
 
 def stability_diagram(system: LateralSystem, speeds: np.ndarray) -> list[Mode]:
-    """The least damped oscillatory mode at each speed [m/s]."""
+    """The least damped mode at each speed [m/s]."""
     return [least_damped(system, float(v)) for v in speeds]
 
 

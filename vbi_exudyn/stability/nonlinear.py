@@ -21,6 +21,7 @@ peaks) changes sign at the onset speed, found by bisection.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,9 +35,10 @@ SHE_SLIDING = 3.0
 #: [-] relative and [m, rad] absolute tolerances of the integrator: the growth rates compared
 #: with the eigenvalues are ~1e-2 1/s near onset, resolved to ~1e-5 1/s at these
 RTOL, ATOL = 1e-8, 1e-12
-#: [s] largest integrator step: below 1/20 of the shortest period of the models' springs
-#: (primary lateral 1e7 N/m or a 1e8 N/m flange on a 1.4 t wheelset: 13-43 Hz)
-MAX_STEP = 1e-3
+#: [s] largest integrator step: 1/15 of the shortest period of the models' springs (primary
+#: lateral 1e7 N/m or the 1.46e7 N/m flange on a 1.4 t wheelset: 13-16 Hz); RTOL governs the
+#: step (1e-3 gives the same growth rates and wavelengths to 1e-8)
+MAX_STEP = 5e-3
 #: [-] share of the peaks, counted from the start, left out of the growth-rate fit (the
 #: transient of the initial disturbance's other modes)
 TRANSIENT_SHARE = 0.3
@@ -44,11 +46,9 @@ TRANSIENT_SHARE = 0.3
 MIN_PEAKS = 6
 
 
-def she_factor(u: np.ndarray) -> np.ndarray:
-    """F' / F of Shen-Hedrick-Elkins' saturation at u = F_linear / (mu Q) (module doc)."""
-    u = np.asarray(u, dtype=float)
-    sat = np.where(u < SHE_SLIDING, 1 - u / 3 + u**2 / 27, 1 / np.maximum(u, 1e-300))
-    return sat
+def she_factor(u: float) -> float:
+    """F' / F of Shen-Hedrick-Elkins' saturation at u = F_linear / (mu Q) >= 0 (module doc)."""
+    return 1 - u / 3 + u * u / 27 if u < SHE_SLIDING else 1 / u
 
 
 def wheel_creep(system: LateralSystem, speed: float, y: float, psi: float, dy: float,
@@ -65,14 +65,14 @@ def wheel_creep(system: LateralSystem, speed: float, y: float, psi: float, dy: f
     if c.saturation == "linear":
         return fx, fy, mz
     limit = c.friction * system.wheel_load
-    scale = float(she_factor(np.hypot(fx, fy) / limit))
+    scale = she_factor(math.hypot(fx, fy) / limit)
     return scale * fx, scale * fy, scale * mz
 
 
 def flange_force(system: LateralSystem, y: float) -> float:
     """Lateral force [N] of the flanges on a wheelset at lateral displacement ``y`` [m]."""
     gap = abs(y) - system.contact.flange_clearance
-    return -system.contact.flange_stiffness * gap * np.sign(y) if gap > 0 else 0.0
+    return -math.copysign(system.contact.flange_stiffness * gap, y) if gap > 0 else 0.0
 
 
 def generalized_forces(system: LateralSystem, speed: float, q: np.ndarray,

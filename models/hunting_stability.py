@@ -1,0 +1,262 @@
+"""Emergent hunting on rigid straight track: linear stability against the nonlinear time simulation.
+
+Zhai's passenger car (``zhai_passenger``) with the default creep contact (``CreepContact()``:
+conicity 1/20, Kalker's coefficients at the static wheel load, Shen-Hedrick-Elkins saturation,
+Cooperrider's flange spring beyond 9.1 mm) and three lateral models of ``vbi_exudyn.stability``:
+
+* the free wheelset (no suspension): its hunting at low speed is Klingel's kinematic motion;
+* Wickens' sprung wheelset (the car's primary lateral and yaw springs to a frame moving at v);
+* a bogie of the car (frame and two wheelsets, primary and secondary suspension) under a car
+  body that moves at v without lateral motion.
+
+Writes ``hunting_stability.png`` (the stability diagram: damping ratio and wavelength of the
+least damped mode against speed; the bogie's lateral motion below and above the critical speed;
+its limit cycle) and ``hunting_stability.csv`` (the numbers below), and asserts:
+
+* the free wheelset's wavelength against Klingel's 2 pi sqrt(r0 l_a / gamma) within 1 %, from
+  the eigenvalues at low speed and from the time simulation;
+* the bogie's onset of hunting in the time simulation (a 0.01 mm disturbance decays below it
+  and grows above it) within 5 % of the critical speed from the eigenvalues;
+* above the critical speed the motion settles into a limit cycle on the flanges (its amplitude
+  stationary within 1 %, beyond the flangeway clearance).
+
+Reported, not asserted: the limit cycle's wavelength over Klingel's and over the rigid bogie's
+kinematic wavelength, and (full run) the lowest speed at which a large disturbance still ends
+on the limit cycle (the bifurcation is subcritical: saturation and flange).
+
+    python models/hunting_stability.py [--out DIR] [--quick]
+"""
+
+# (no ``from __future__ import annotations``: tests/test_models.py loads this file without
+# registering it in sys.modules, where dataclasses would look up string annotations)
+import argparse
+import csv
+import sys
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from vbi_exudyn import get_vehicle  # noqa: E402
+from vbi_exudyn.specs.creep import CreepContact  # noqa: E402
+from vbi_exudyn.stability import (  # noqa: E402
+    bogie,
+    critical_speed,
+    free_wheelset,
+    growth_rate,
+    least_damped,
+    onset_speed,
+    rigid_bogie_wavelength,
+    simulate,
+    sprung_wheelset,
+    stability_diagram,
+    wavelength,
+)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Study:
+    """The study's parameters."""
+
+    vehicle: str = "zhai_passenger"  #: [-] library name of the car
+    contact: CreepContact = CreepContact()  #: [-] the creep contact
+    speeds: tuple[float, float, int] = (5.0, 300.0, 120)  #: [m/s, m/s, -] diagram grid
+    klingel_speed: float = 5.0  #: [m/s] free wheelset's eigenvalue against Klingel
+    klingel_sim_speed: float = 10.0  #: [m/s] free wheelset's time simulation
+    klingel_sim_duration: float = 8.0  #: [s] (five periods at 10 m/s)
+    disturbance: float = 1e-5  #: [m] initial lateral displacement of the front wheelset
+    growth_duration: float = 8.0  #: [s] run from which a growth rate is fitted
+    onset_bracket: float = 0.1  #: [-] onset searched in (1 -+ this) v_c
+    onset_rtol: float | None = 1e-3  #: [-] bisection tolerance; None: check the bracket only
+    limit_cycle_factor: float = 1.1  #: [-] limit cycle run at this share of v_c
+    limit_cycle_start: float = 1e-3  #: [m] its initial lateral displacement
+    limit_cycle_duration: float = 20.0  #: [s]
+    window: float = 4.0  #: [s] the stationarity check compares the last two such windows
+    #: [m] large disturbance of the subcritical search; None: skip it
+    subcritical_start: float | None = 12e-3
+    subcritical_rtol: float = 1e-2  #: [-] its bisection tolerance
+
+
+STUDY = Study()
+#: quick variant (the test that runs every script): the onset bracket checked at +-3 % instead of
+#: bisected from 6 s runs (20 peaks), a shorter limit-cycle run (10 s: the amplitude settles
+#: within ~6 s at 1.1 v_c from 1 mm) and no subcritical search
+QUICK = replace(STUDY, speeds=(5.0, 300.0, 40), onset_bracket=0.03, onset_rtol=None,
+                growth_duration=6.0, limit_cycle_duration=10.0, window=2.0,
+                subcritical_start=None)
+
+#: [-] the issue's tolerances: wavelength against Klingel, onset against the critical speed
+KLINGEL_TOL, ONSET_TOL = 1e-2, 5e-2
+#: [-] a limit cycle's amplitude changes by less than this between the last two windows
+STATIONARY_TOL = 1e-2
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", default="out/hunting_stability", help="output folder")
+    ap.add_argument("--quick", action="store_true", help="bracket instead of bisection: a smoke test")
+    args = ap.parse_args(argv)
+    study = QUICK if args.quick else STUDY
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    car = get_vehicle(study.vehicle)
+    systems = {"free wheelset": free_wheelset(car, study.contact),
+               "sprung wheelset": sprung_wheelset(car, study.contact),
+               "bogie": bogie(car, study.contact)}
+    speeds = np.linspace(*study.speeds)
+    diagrams = {name: stability_diagram(s, speeds) for name, s in systems.items()}
+    res = _klingel(study, systems["free wheelset"])
+    res |= _bogie(study, car, systems["bogie"], speeds)
+    res["sprung_critical_speed"] = critical_speed(systems["sprung wheelset"], speeds)
+    _figure(study, systems, diagrams, res, out / "hunting_stability.png")
+    with (out / "hunting_stability.csv").open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["quantity", "value"])
+        for k, v in res.items():
+            if np.isscalar(v) or v is None:
+                w.writerow([k, v])
+    _check_claims(res, study)
+    for k, v in res.items():
+        if np.isscalar(v) or v is None:
+            print(f"{k:36s} {v}")
+    print(f"wrote {out.resolve()}")
+    return res
+
+
+def _klingel(study: Study, ws) -> dict:
+    """The free wheelset's wavelength: eigenvalue at low speed, time simulation."""
+    run = simulate(ws, study.klingel_sim_speed, duration=study.klingel_sim_duration,
+                   initial={"y": 1e-3})
+    return {"klingel_wavelength": ws.klingel_wavelength(),
+            "free_wavelength_eigen": least_damped(ws, study.klingel_speed).wavelength,
+            "free_wavelength_sim": wavelength(run, "y"), "free_run": run}
+
+
+def _bogie(study: Study, car, b, speeds) -> dict:
+    """The bogie's critical speed, its onset in the time domain and its limit cycle."""
+    vc = critical_speed(b, speeds)
+    if vc is None:
+        raise SystemExit(f"hunting_stability: the bogie is stable up to {speeds[-1]} m/s: "
+                         "raise the diagram's top speed")
+    lo, hi = (1 - study.onset_bracket) * vc, (1 + study.onset_bracket) * vc
+    runs = {f: simulate(b, f * vc, duration=study.growth_duration,
+                        initial={"y_1": study.disturbance})
+            for f in (1 - study.onset_bracket, 1 + study.onset_bracket)}
+    sigma = {f: growth_rate(r.t, r.lateral("y_1")) for f, r in runs.items()}
+    out = {"bogie_critical_speed": vc, "bogie_critical_speed_kmh": vc * 3.6,
+           "bogie_wavelength_at_critical": least_damped(b, vc).wavelength,
+           "growth_below": sigma[1 - study.onset_bracket],
+           "growth_above": sigma[1 + study.onset_bracket],
+           "eigen_growth_below": least_damped(b, lo).eigenvalue.real,
+           "eigen_growth_above": least_damped(b, hi).eigenvalue.real,
+           "onset_speed": None, "bracket_runs": runs}
+    if study.onset_rtol is not None:
+        out["onset_speed"] = onset_speed(b, lo, hi, dof="y_1", disturbance=study.disturbance,
+                                         duration=study.growth_duration, rtol=study.onset_rtol)
+        out["onset_over_critical_minus_1"] = out["onset_speed"] / vc - 1
+    lc = simulate(b, study.limit_cycle_factor * vc, duration=study.limit_cycle_duration,
+                  initial={"y_1": study.limit_cycle_start})
+    y, t = np.abs(lc.lateral("y_1")), lc.t
+    out |= {"limit_cycle_run": lc, "limit_cycle_speed": lc.speed,
+            "limit_cycle_amplitude": y[t > t[-1] - study.window].max(),
+            "limit_cycle_amplitude_before": y[(t > t[-1] - 2 * study.window)
+                                              & (t <= t[-1] - study.window)].max(),
+            "limit_cycle_wavelength": wavelength(lc, "y_1", last_share=0.3),
+            "rigid_bogie_wavelength": rigid_bogie_wavelength(b, car.half_wheelbase)}
+    out["limit_cycle_over_klingel"] = out["limit_cycle_wavelength"] / b.klingel_wavelength()
+    out["limit_cycle_over_rigid_bogie"] = (out["limit_cycle_wavelength"]
+                                           / out["rigid_bogie_wavelength"])
+    if study.subcritical_start is not None:
+        out["lowest_limit_cycle_speed"] = _lowest_limit_cycle(study, b, vc)
+    return out
+
+
+def _lowest_limit_cycle(study: Study, b, vc: float) -> float:
+    """The lowest speed [m/s] at which a large disturbance ends on a limit cycle (bisection
+    between 0.5 v_c, assumed to decay, and v_c)."""
+
+    def sustained(v: float) -> bool:
+        run = simulate(b, v, duration=study.limit_cycle_duration,
+                       initial={"y_1": study.subcritical_start})
+        y, t = np.abs(run.lateral("y_1")), run.t
+        return y[t > t[-1] - study.window].max() > 0.5 * study.contact.flange_clearance
+
+    lo, hi = 0.5 * vc, vc
+    while hi - lo > study.subcritical_rtol * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if sustained(mid) else (mid, hi)
+    return 0.5 * (lo + hi)
+
+
+def _check_claims(res: dict, study: Study) -> None:
+    """The script's claims, raised as SystemExit with what failed (kept under python -O)."""
+    lk = res["klingel_wavelength"]
+    for key in ("free_wavelength_eigen", "free_wavelength_sim"):
+        if not abs(res[key] / lk - 1) < KLINGEL_TOL:
+            raise SystemExit(f"hunting_stability: claim not met: {key} = {res[key]:.4f} m should "
+                             f"be within {KLINGEL_TOL:g} of Klingel's {lk:.4f} m")
+    if not (res["growth_below"] < 0 < res["growth_above"]):
+        raise SystemExit(f"hunting_stability: claim not met: the disturbance should decay at "
+                         f"{1 - study.onset_bracket:g} v_c and grow at {1 + study.onset_bracket:g} "
+                         f"v_c: growth rates {res['growth_below']:.4g}, "
+                         f"{res['growth_above']:.4g} 1/s")
+    if study.onset_bracket > ONSET_TOL:
+        if not abs(res["onset_over_critical_minus_1"]) < ONSET_TOL:
+            raise SystemExit(f"hunting_stability: claim not met: onset {res['onset_speed']:.3f} m/s "
+                             f"should be within {ONSET_TOL:g} of the critical speed "
+                             f"{res['bogie_critical_speed']:.3f} m/s")
+    amp, before = res["limit_cycle_amplitude"], res["limit_cycle_amplitude_before"]
+    if not (abs(amp / before - 1) < STATIONARY_TOL and amp > study.contact.flange_clearance):
+        raise SystemExit(f"hunting_stability: claim not met: the limit cycle's amplitude "
+                         f"{amp * 1e3:.3f} mm (window before: {before * 1e3:.3f} mm) should be "
+                         f"stationary within {STATIONARY_TOL:g} and beyond the clearance "
+                         f"{study.contact.flange_clearance * 1e3:g} mm")
+
+
+def _figure(study: Study, systems: dict, diagrams: dict, res: dict, path: Path) -> Path:
+    fig, ax = plt.subplots(2, 2, figsize=(13, 9), constrained_layout=True)
+    for name, modes in diagrams.items():
+        v = np.array([m.speed for m in modes])
+        ax[0, 0].plot(v * 3.6, [m.damping_ratio for m in modes], label=name)
+        ax[0, 1].plot(v * 3.6, [m.wavelength for m in modes], label=name)
+    vc = res["bogie_critical_speed"]
+    ax[0, 0].axhline(0, color="k", lw=0.8)
+    ax[0, 0].axvline(vc * 3.6, color="k", ls=":", label=f"bogie v_c = {vc * 3.6:.1f} km/h")
+    ax[0, 0].set(xlabel="speed [km/h]", ylabel="damping ratio of the least damped mode [-]",
+                 title="(a) stability diagram", ylim=(-0.2, 0.6))
+    ax[0, 1].axhline(res["klingel_wavelength"], color="k", ls="--", label="Klingel")
+    ax[0, 1].axhline(res["rigid_bogie_wavelength"], color="grey", ls="--",
+                     label="rigid bogie (kinematic)")
+    ax[0, 1].set(xlabel="speed [km/h]", ylabel="wavelength 2 pi v / omega [m]",
+                 title="(b) wavelength of the least damped mode", ylim=(0, 60))
+    for f, run in res["bracket_runs"].items():
+        ax[1, 0].semilogy(run.t, np.abs(run.lateral("y_1")), lw=0.8,
+                          label=f"{f:.2f} v_c: sigma = "
+                                f"{growth_rate(run.t, run.lateral('y_1')):+.3f} 1/s")
+    ax[1, 0].set(xlabel="t [s]", ylabel="|y_1| [m]",
+                 title=f"(c) bogie, front wheelset from {study.disturbance * 1e3:g} mm")
+    lc = res["limit_cycle_run"]
+    ax[1, 1].plot(lc.t * lc.speed, lc.lateral("y_1") * 1e3, lw=0.8, label="y_1")
+    for s in (1, -1):
+        ax[1, 1].axhline(s * study.contact.flange_clearance * 1e3, color="k", ls=":",
+                         label="flangeway clearance" if s > 0 else None)
+    ax[1, 1].set(xlabel="distance [m]", ylabel="lateral displacement [mm]",
+                 title=f"(d) limit cycle at {lc.speed * 3.6:.0f} km/h: wavelength "
+                       f"{res['limit_cycle_wavelength']:.2f} m = "
+                       f"{res['limit_cycle_over_klingel']:.3f} x Klingel")
+    for a in ax.ravel():
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize=8)
+    fig.suptitle(f"Hunting on rigid straight track: {systems['bogie'].name} and wheelsets of "
+                 f"{study.vehicle}, conicity {study.contact.conicity:g}")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
