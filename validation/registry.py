@@ -804,6 +804,51 @@ def _beam_frequency_cases() -> list[ValidationCase]:
         for name in bf.CASES]
 
 
+# ---- emergent hunting on rigid track (validation/hunting.py, docs/lateral_stability.md)
+def _hunting(run) -> Callable[[], Outcome]:
+    def case() -> Outcome:
+        errors, detail = run()
+        worst = max(errors, key=errors.get)
+        return Outcome(errors[worst], detail, errors=errors if len(errors) > 1 else {},
+                       worst=worst if len(errors) > 1 else "")
+    return case
+
+
+def _hunting_cases() -> list[ValidationCase]:
+    from vbi_exudyn.validation import hunting
+
+    return [
+        ValidationCase(
+            "free_wheelset_klingel_wavelength", "closed form",
+            "Klingel 1883: L = 2 pi sqrt(r0 l_a / gamma); Wickens 2003, Sec. 4.2",
+            "free wheelset of Zhai's car (CreepContact defaults): |wavelength / Klingel - 1| of "
+            "the least damped eigenvalue at 5 m/s and of the nonlinear time simulation at "
+            "10 m/s from 1 mm", {"eigenvalue": 1e-2, "time simulation": 1e-2},
+            "1 %, the issue's: Klingel's motion is the massless limit; the wheelset's inertia "
+            "lengthens the wavelength by ~m v^2 / f (measured 9e-6 at 5 m/s, 3.7e-4 at 20 m/s, "
+            "1.2e-2 at 50 m/s), gravitational stiffness and spin by ~1e-6",
+            _hunting(hunting.klingel_case)),
+        ValidationCase(
+            "wheelset_critical_speed_routh_hurwitz", "closed form",
+            "Routh-Hurwitz of the characteristic quartic of Wickens' wheelset without spin, "
+            "written from its parameters (stability.eigen.wheelset_hurwitz)",
+            "|v_c from the eigenvalues (bisection) / v_c from the Hurwitz determinant's root - 1|, "
+            "worst of four (k_y, k_psi)", 1e-5,
+            "the same equations solved two ways: the bisection stops at 1e-6 of the speed, "
+            "the root at 1e-12", _hunting(hunting.hurwitz_case)),
+        ValidationCase(
+            "bogie_hunting_onset_vs_eigenvalues", "formulation",
+            "nonlinear time simulation (Shen-Hedrick-Elkins saturation, Cooperrider's flange "
+            "spring; stability.nonlinear) against the linear eigenvalues (stability.eigen)",
+            "bogie of Zhai's car under a laterally fixed body: |onset speed of the limit cycle "
+            "from a 0.01 mm disturbance / critical speed from the eigenvalues - 1|", 5e-2,
+            "5 %, the issue's: a small disturbance grows exactly where the least damped "
+            "eigenvalue crosses zero; what remains is the bisection (1e-3) and the "
+            "saturation's 1 - u/3 at u ~ 1e-3 (measured 3.9e-4)",
+            _hunting(hunting.onset_case), quick=False),
+    ]
+
+
 def _cross_cases() -> list[ValidationCase]:
     from vbi_exudyn.validation import cross
 
@@ -953,6 +998,7 @@ REGISTRY: list[ValidationCase] = [
 
 
     *_beam_frequency_cases(),
+    *_hunting_cases(),
     *_cross_cases(),
 ]
 

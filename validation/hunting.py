@@ -1,0 +1,100 @@
+"""Validation of the lateral stability analysis on rigid track (vbi_exudyn.stability): Klingel's
+wavelength, Routh-Hurwitz's critical speed of Wickens' wheelset, and the time simulation's
+onset of hunting against the eigenvalues' critical speed (docs/lateral_stability.md).
+
+Each function returns (errors by quantity, detail, figure or None) for the registry."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import optimize
+
+#: [m/s] the free wheelset's eigenvalue against Klingel: low enough that inertia shifts the
+#: wavelength by m v^2 / f ~ 1e-5
+KLINGEL_EIGEN_SPEED = 5.0
+#: [m/s, s] its nonlinear time simulation from 1 mm: five periods of Klingel's motion
+KLINGEL_SIM_SPEED, KLINGEL_SIM_DURATION = 10.0, 8.0
+#: [N/m, N m/rad] (k_y, k_psi) of the Routh-Hurwitz cases: soft to Zhai-lateral with soft yaw
+#: (critical speeds 20-234 m/s; Zhai's full primary yaw stiffness is stable beyond 2000 m/s)
+HURWITZ_SPRINGS = ((0.0, 1e5), (1e6, 1e6), (1e7, 1e6), (1e7, 1e4))
+#: [m/s] grid on which the critical speeds are bracketed before bisection
+SPEED_GRID = np.linspace(0.5, 2000.0, 400)
+#: [m] initial lateral displacement of the onset runs (a small disturbance: u ~ 1e-3 of the
+#: saturation, so the runs are linear to ~3e-4 of the creep forces)
+ONSET_DISTURBANCE = 1e-5
+#: [s] length of each onset run (30 hunting periods at 3.7 Hz)
+ONSET_DURATION = 8.0
+#: [-] onset bracket (1 -+ this) v_c and the bisection's relative tolerance
+ONSET_BRACKET, ONSET_RTOL = 0.1, 1e-3
+
+
+def _car():
+    from vbi_exudyn.library.vehicles import zhai_passenger
+
+    return zhai_passenger()
+
+
+def klingel_case() -> tuple[dict, str]:
+    """The free wheelset's wavelength over Klingel's - 1: eigenvalue at KLINGEL_EIGEN_SPEED and
+    nonlinear time simulation at KLINGEL_SIM_SPEED."""
+    from vbi_exudyn.specs.creep import CreepContact
+    from vbi_exudyn.stability import free_wheelset, least_damped, simulate, wavelength
+
+    ws = free_wheelset(_car(), CreepContact())
+    lk = ws.klingel_wavelength()
+    l_eig = least_damped(ws, KLINGEL_EIGEN_SPEED).wavelength
+    run = simulate(ws, KLINGEL_SIM_SPEED, duration=KLINGEL_SIM_DURATION, initial={"y": 1e-3})
+    l_sim = wavelength(run, "y")
+    errors = {"eigenvalue": abs(l_eig / lk - 1), "time simulation": abs(l_sim / lk - 1)}
+    return errors, (f"Klingel {lk:.4f} m; eigenvalue at {KLINGEL_EIGEN_SPEED:g} m/s "
+                    f"{l_eig:.4f} m, time simulation at {KLINGEL_SIM_SPEED:g} m/s {l_sim:.4f} m")
+
+
+def hurwitz_case() -> tuple[dict, str]:
+    """Wickens' wheelset without spin: |v_c(eigenvalues) / v_c(Routh-Hurwitz) - 1|, worst of
+    HURWITZ_SPRINGS; the Hurwitz determinant is written from the parameters and its root found
+    by brentq."""
+    from vbi_exudyn.specs.creep import CreepContact
+    from vbi_exudyn.stability import critical_speed, sprung_wheelset, wheelset_hurwitz
+
+    car = _car()
+    worst, lines = 0.0, []
+    for ky, kpsi in HURWITZ_SPRINGS:
+        ws = sprung_wheelset(car, CreepContact(spin=False), lateral_stiffness=ky,
+                             yaw_stiffness=kpsi)
+        f = ws.creep
+
+        def h3(v, ws=ws, f=f, ky=ky, kpsi=kpsi):
+            return wheelset_hurwitz(speed=v, mass=car.wheelset_mass,
+                                    yaw_inertia=car.wheelset_yaw_inertia,
+                                    lateral_stiffness=ky, yaw_stiffness=kpsi, f11=f.f11,
+                                    f22=f.f22, wheel_radius=ws.wheel_radius,
+                                    half_gauge=ws.half_gauge, conicity=ws.contact.conicity,
+                                    axle_load=2 * ws.wheel_load)
+
+        v_eig = critical_speed(ws, SPEED_GRID)
+        unstable = np.array([not h3(v) > 0 for v in SPEED_GRID])
+        i = int(np.argmax(unstable)) if unstable.any() and not unstable[0] else None
+        if v_eig is None or i is None:
+            raise RuntimeError(f"k_y = {ky:g}, k_psi = {kpsi:g}: no critical speed on the grid "
+                               f"(eigenvalues: {v_eig}, Hurwitz sign change: {i})")
+        v_rh = optimize.brentq(h3, SPEED_GRID[i - 1], SPEED_GRID[i], rtol=1e-12)
+        worst = max(worst, abs(v_eig / v_rh - 1))
+        lines.append(f"({ky:.0e}, {kpsi:.0e}): {v_eig:.3f} / {v_rh:.3f} m/s")
+    return {"": worst}, "k_y, k_psi: eigenvalues / Routh-Hurwitz " + "; ".join(lines)
+
+
+def onset_case() -> tuple[dict, str]:
+    """The bogie of Zhai's car under a laterally fixed body: |onset / v_c - 1|, the onset
+    bisected in the nonlinear time simulation (SHE saturation, flange) on the growth of the
+    envelope from ONSET_DISTURBANCE."""
+    from vbi_exudyn.specs.creep import CreepContact
+    from vbi_exudyn.stability import bogie, critical_speed, onset_speed
+
+    b = bogie(_car(), CreepContact())
+    vc = critical_speed(b, np.linspace(10.0, 400.0, 40))
+    vo = onset_speed(b, (1 - ONSET_BRACKET) * vc, (1 + ONSET_BRACKET) * vc, dof="y_1",
+                     disturbance=ONSET_DISTURBANCE, duration=ONSET_DURATION, rtol=ONSET_RTOL)
+    return {"": abs(vo / vc - 1)}, (f"eigenvalues v_c = {vc:.3f} m/s ({vc * 3.6:.1f} km/h), "
+                                    f"time-simulation onset {vo:.3f} m/s (bisection to "
+                                    f"{ONSET_RTOL:g})")
