@@ -23,9 +23,11 @@ from vbi_exudyn.stability import (
     sprung_wheelset,
     wavelength,
     wheelset_hurwitz,
+    whole_car,
 )
 from vbi_exudyn.stability.eigen import largest_real_part
 from vbi_exudyn.stability.nonlinear import generalized_forces, she_factor
+from vbi_exudyn.stability.systems import static_wheel_load
 
 #: [kg m^2] Zhai's wheelset yaw inertia (set B, J_z)
 YAW_INERTIA = 915.0
@@ -163,3 +165,20 @@ def test_hunting_grows_into_a_limit_cycle_on_the_flange(car):
     last, before = y[t > t[-1] - 4.0].max(), y[(t > t[-1] - 8.0) & (t <= t[-1] - 4.0)].max()
     assert last == pytest.approx(before, rel=1e-2)
     assert last > contact.flange_clearance
+
+
+def test_whole_car_with_a_fixed_body_is_the_bogie(car):
+    """The whole car (the package's 27-DOF assembly with wheelset yaws, systems.whole_car)
+    against the separately written bogie under a laterally fixed body (systems.bogie): with the
+    heights set to zero (no roll coupling, which the bogie model leaves out) and a body 1000x
+    heavier (it stands still at the hunting frequency), the front bogie's critical speed is the
+    bogie model's (measured 7e-5; 1e-3 covers the body's residual motion, ~1e-3 of the
+    bogie's)."""
+    contact = CreepContact()
+    flat = dataclasses.replace(car, car_mass=1e3 * car.car_mass,
+                               car_inertia=tuple(1e3 * j for j in car.car_inertia),
+                               car_cg_above_secondary=1e-6, secondary_above_bogie_cg=0.0,
+                               bogie_cg_above_axle=0.0)
+    whole = whole_car(flat, contact, wheel_load=static_wheel_load(car))
+    v_bogie = critical_speed(bogie(car, contact), np.linspace(10.0, 400.0, 40))
+    assert critical_speed(whole, np.linspace(10.0, 400.0, 40)) == pytest.approx(v_bogie, rel=1e-3)

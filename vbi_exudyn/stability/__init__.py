@@ -1,9 +1,10 @@
-"""Lateral stability of wheelsets and bogies on rigid straight track (docs/lateral_stability.md).
+"""Lateral stability of wheelsets, bogies and cars on rigid straight track
+(docs/lateral_stability.md).
 
-``systems``: the linearised lateral models (free and sprung wheelset, two-axle bogie) with
-Kalker's linear creep at the static wheel load; ``eigen``: eigenvalues against speed and the
-critical speed; ``simulate``: the nonlinear time simulation (Shen-Hedrick-Elkins saturation,
-flange spring) and the onset of the hunting limit cycle.
+``systems``: the linearised lateral models (free and sprung wheelset, two-axle bogie, the whole
+Car3D) with Kalker's linear creep at the static wheel load; ``eigen``: eigenvalues against
+speed and the critical speed; ``nonlinear``: the time simulation (Shen-Hedrick-Elkins
+saturation, flange spring) and the onset of the hunting limit cycle.
 """
 
 from vbi_exudyn.stability.eigen import (
@@ -22,9 +23,10 @@ from vbi_exudyn.stability.systems import (
     free_wheelset,
     rigid_bogie_wavelength,
     sprung_wheelset,
+    whole_car,
 )
 
 __all__ = ["LateralSystem", "Mode", "Run", "bogie", "critical_speed", "eigenvalues",
            "free_wheelset", "growth_rate", "least_damped", "massless_yaw_critical_speed", "onset_speed",
            "rigid_bogie_wavelength", "simulate", "sprung_wheelset", "stability_diagram",
-           "wavelength", "wheelset_hurwitz"]
+           "wavelength", "wheelset_hurwitz", "whole_car"]

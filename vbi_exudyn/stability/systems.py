@@ -33,7 +33,9 @@ Three systems (docs/lateral_stability.md):
   (the primary suspension of a Car3D, per wheelset);
 * :func:`bogie`: a two-axle bogie frame (lateral, yaw) on its wheelsets (lateral, yaw) through the
   primary springs at the axle boxes, and to a car body moving at v without lateral motion through
-  the secondary springs and dampers.
+  the secondary springs and dampers;
+* :func:`whole_car`: the package's 27-DOF Car3D with a yaw per wheelset, the wheelsets' vertical
+  and roll held by the rigid track (23 DOFs).
 """
 
 from __future__ import annotations
@@ -223,3 +225,50 @@ def rigid_bogie_wavelength(system: LateralSystem, half_wheelbase: float) -> floa
     """Kinematic wavelength of a rigid two-axle bogie, L_b = L_w sqrt(1 + (l_t / l_a)^2)
     (Wickens 2003, Sec. 4.3; Klingel's L_w)."""
     return system.klingel_wavelength() * np.sqrt(1 + (half_wheelbase / system.half_gauge) ** 2)
+
+
+def whole_car(car: Car3D, contact: CreepContact, *, yaw_inertia: float | None = None,
+              wheel_load: float | None = None) -> LateralSystem:
+    """The whole Car3D on rigid straight track: the package's 27-DOF model
+    (assembly.vehicle.assemble_vehicle, with its spring-preload stiffness) with a yaw DOF psi
+    per wheelset, whose primary springs act on it through their attachment points (x, z):
+    dx = psi a_z, dz = -psi a_x, as the bodies' yaw; each wheelset's vertical y and roll phi
+    are held by the rigid track (its roll gamma y / l_a from the cones' radii is left out of the
+    primary vertical springs, a second-order coupling), so the system keeps the bodies' 15
+    DOFs and each wheelset's lateral z (the creep's y) and yaw psi: 23 DOFs."""
+    from vbi_exudyn.assembly.vehicle import assemble_vehicle, point_matrix
+
+    model = assemble_vehicle(car, speed=0.0, radius=np.inf, cant=0.0)
+    n27, slices = model.n_dof, model.body_slices
+    wheelsets = [b for b in slices if b.startswith("wheelset")]
+    n = n27 + len(wheelsets)
+    yaw = {b: n27 + i for i, b in enumerate(wheelsets)}
+    m, c, k = (np.zeros((n, n)) for _ in range(3))
+    m[:n27, :n27], c[:n27, :n27], k[:n27, :n27] = model.M, model.C, model.K
+    iw = _yaw_inertia(car, yaw_inertia)
+    for b in wheelsets:
+        m[yaw[b], yaw[b]] = iw
+    for spring in car.suspension():
+        if spring.body_b not in yaw:
+            continue
+        big = np.zeros((3, n))  # the spring's deflection per coordinate, now with psi_w
+        big[:, slices[spring.body_b]] += point_matrix(spring.point_b, wheelset=True)
+        big[:, slices[spring.body_a]] -= point_matrix(spring.point_a,
+                                                      wheelset=spring.body_a in yaw)
+        ax, _, az = spring.point_b
+        big[:, yaw[spring.body_b]] = (az, 0.0, -ax)
+        for target, values in ((k, spring.stiffness), (c, spring.damping)):
+            full = big.T @ (np.asarray(values)[:, None] * big)
+            target[n27:, :] += full[n27:, :]
+            target[:n27, n27:] += full[:n27, n27:]
+    names = list(model.dof_names) + [f"{b}.psi" for b in wheelsets]
+    held = [names.index(f"{b}.{d}") for b in wheelsets for d in ("y", "phi")]
+    keep = [i for i in range(n) if i not in held]
+    names = [names[i] for i in keep]
+    sub = np.ix_(keep, keep)
+    return LateralSystem(
+        name=f"{car.name} (whole car)", dofs=tuple(names), mass=m[sub], damping=c[sub],
+        stiffness=k[sub],
+        wheelsets=tuple(WheelsetDofs(names.index(f"{b}.z"), names.index(f"{b}.psi"))
+                        for b in wheelsets),
+        **_contact(car, contact, wheel_load))
