@@ -7,7 +7,8 @@ Cooperrider's flange spring beyond 9.1 mm) and three lateral models of ``vbi_exu
 * the free wheelset (no suspension): its hunting at low speed is Klingel's kinematic motion;
 * Wickens' sprung wheelset (the car's primary lateral and yaw springs to a frame moving at v);
 * a bogie of the car (frame and two wheelsets, primary and secondary suspension) under a car
-  body that moves at v without lateral motion.
+  body that moves at v without lateral motion;
+* the whole car (the package's 27-DOF model with a yaw per wheelset, 23 DOFs on rigid track).
 
 Writes ``hunting_stability.png`` (the stability diagram: damping ratio and wavelength of the
 least damped mode against speed; the bogie's lateral motion below and above the critical speed;
@@ -15,14 +16,15 @@ its limit cycle) and ``hunting_stability.csv`` (the numbers below), and asserts:
 
 * the free wheelset's wavelength against Klingel's 2 pi sqrt(r0 l_a / gamma) within 1 %, from
   the eigenvalues at low speed and from the time simulation;
-* the bogie's onset of hunting in the time simulation (a 0.01 mm disturbance decays below it
-  and grows above it) within 5 % of the critical speed from the eigenvalues;
+* for the bogie and the whole car, the onset of hunting in the time simulation (a 0.01 mm
+  disturbance of the front wheelset decays below it and grows above it) within 5 % of the
+  critical speed from the eigenvalues;
 * above the critical speed the motion settles into a limit cycle on the flanges (its amplitude
   stationary within 1 %, beyond the flangeway clearance).
 
-Reported, not asserted: the limit cycle's wavelength over Klingel's and over the rigid bogie's
+Reported, not asserted: the limit cycles' wavelengths over Klingel's and over the rigid bogie's
 kinematic wavelength, and (full run) the lowest speed at which a large disturbance still ends
-on the limit cycle (the bifurcation is subcritical: saturation and flange).
+on the bogie's limit cycle (the bifurcation is subcritical: saturation and flange).
 
     python models/hunting_stability.py [--out DIR] [--quick]
 """
@@ -55,6 +57,7 @@ from vbi_exudyn.stability import (  # noqa: E402
     sprung_wheelset,
     stability_diagram,
     wavelength,
+    whole_car,
 )
 
 
@@ -69,7 +72,10 @@ class Study:
     klingel_sim_speed: float = 10.0  #: [m/s] free wheelset's time simulation
     klingel_sim_duration: float = 8.0  #: [s] (five periods at 10 m/s)
     disturbance: float = 1e-5  #: [m] initial lateral displacement of the front wheelset
-    growth_duration: float = 8.0  #: [s] run from which a growth rate is fitted
+    growth_duration: float = 8.0  #: [s] run from which a growth rate is fitted (bogie)
+    #: [s] the same for the whole car: its two bogies' hunting modes (0.02 Hz apart) beat in the
+    #: front wheelset's envelope; an 8 s fit is biased by -0.04 1/s at v_c, a 16 s one by -3e-3
+    car_growth_duration: float = 16.0
     onset_bracket: float = 0.1  #: [-] onset searched in (1 -+ this) v_c
     onset_rtol: float | None = 1e-3  #: [-] bisection tolerance; None: check the bracket only
     limit_cycle_factor: float = 1.1  #: [-] limit cycle run at this share of v_c
@@ -86,7 +92,8 @@ STUDY = Study()
 #: bisected from 6 s runs (20 peaks), a shorter limit-cycle run (10 s: the amplitude settles
 #: within ~6 s at 1.1 v_c from 1 mm) and no subcritical search
 QUICK = replace(STUDY, speeds=(5.0, 300.0, 40), onset_bracket=0.03, onset_rtol=None,
-                growth_duration=6.0, limit_cycle_duration=10.0, window=2.0,
+                growth_duration=6.0, car_growth_duration=6.0, limit_cycle_duration=10.0,
+                window=2.0,
                 subcritical_start=None)
 
 #: [-] the issue's tolerances: wavelength against Klingel, onset against the critical speed
@@ -106,11 +113,18 @@ def main(argv: list[str] | None = None) -> dict:
     car = get_vehicle(study.vehicle)
     systems = {"free wheelset": free_wheelset(car, study.contact),
                "sprung wheelset": sprung_wheelset(car, study.contact),
-               "bogie": bogie(car, study.contact)}
+               "bogie": bogie(car, study.contact), "whole car": whole_car(car, study.contact)}
     speeds = np.linspace(*study.speeds)
     diagrams = {name: stability_diagram(s, speeds) for name, s in systems.items()}
     res = _klingel(study, systems["free wheelset"])
-    res |= _bogie(study, car, systems["bogie"], speeds)
+    lb = rigid_bogie_wavelength(systems["bogie"], car.half_wheelbase)
+    res["rigid_bogie_wavelength"] = lb
+    res |= _hunting(study, "bogie", systems["bogie"], "y_1", speeds, lb)
+    res |= _hunting(replace(study, growth_duration=study.car_growth_duration), "car",
+                    systems["whole car"], "wheelset1.z", speeds, lb)
+    if study.subcritical_start is not None:
+        res["bogie_lowest_limit_cycle_speed"] = _lowest_limit_cycle(
+            study, systems["bogie"], "y_1", res["bogie_critical_speed"])
     res["sprung_critical_speed"] = critical_speed(systems["sprung wheelset"], speeds)
     _figure(study, systems, diagrams, res, out / "hunting_stability.png")
     with (out / "hunting_stability.csv").open("w", newline="") as f:
@@ -136,53 +150,49 @@ def _klingel(study: Study, ws) -> dict:
             "free_wavelength_sim": wavelength(run, "y"), "free_run": run}
 
 
-def _bogie(study: Study, car, b, speeds) -> dict:
-    """The bogie's critical speed, its onset in the time domain and its limit cycle."""
-    vc = critical_speed(b, speeds)
+def _hunting(study: Study, key: str, system, dof: str, speeds, rigid_bogie: float) -> dict:
+    """Critical speed, its onset in the time domain and the limit cycle of ``system`` (results
+    keyed ``key``_...), the motion read on ``dof`` (the front wheelset's lateral)."""
+    vc = critical_speed(system, speeds)
     if vc is None:
-        raise SystemExit(f"hunting_stability: the bogie is stable up to {speeds[-1]} m/s: "
+        raise SystemExit(f"hunting_stability: the {key} is stable up to {speeds[-1]} m/s: "
                          "raise the diagram's top speed")
-    lo, hi = (1 - study.onset_bracket) * vc, (1 + study.onset_bracket) * vc
-    runs = {f: simulate(b, f * vc, duration=study.growth_duration,
-                        initial={"y_1": study.disturbance})
-            for f in (1 - study.onset_bracket, 1 + study.onset_bracket)}
-    sigma = {f: growth_rate(r.t, r.lateral("y_1")) for f, r in runs.items()}
-    out = {"bogie_critical_speed": vc, "bogie_critical_speed_kmh": vc * 3.6,
-           "bogie_wavelength_at_critical": least_damped(b, vc).wavelength,
-           "growth_below": sigma[1 - study.onset_bracket],
-           "growth_above": sigma[1 + study.onset_bracket],
-           "eigen_growth_below": least_damped(b, lo).eigenvalue.real,
-           "eigen_growth_above": least_damped(b, hi).eigenvalue.real,
+    factors = (1 - study.onset_bracket, 1 + study.onset_bracket)
+    runs = {f: simulate(system, f * vc, duration=study.growth_duration,
+                        initial={dof: study.disturbance}) for f in factors}
+    sigma = {f: growth_rate(r.t, r.lateral(dof)) for f, r in runs.items()}
+    out = {"critical_speed": vc, "critical_speed_kmh": vc * 3.6,
+           "wavelength_at_critical": least_damped(system, vc).wavelength,
+           "growth_below": sigma[factors[0]], "growth_above": sigma[factors[1]],
+           "eigen_growth_below": least_damped(system, factors[0] * vc).eigenvalue.real,
+           "eigen_growth_above": least_damped(system, factors[1] * vc).eigenvalue.real,
            "onset_speed": None, "bracket_runs": runs}
     if study.onset_rtol is not None:
-        out["onset_speed"] = onset_speed(b, lo, hi, dof="y_1", disturbance=study.disturbance,
+        out["onset_speed"] = onset_speed(system, factors[0] * vc, factors[1] * vc, dof=dof,
+                                         disturbance=study.disturbance,
                                          duration=study.growth_duration, rtol=study.onset_rtol)
         out["onset_over_critical_minus_1"] = out["onset_speed"] / vc - 1
-    lc = simulate(b, study.limit_cycle_factor * vc, duration=study.limit_cycle_duration,
-                  initial={"y_1": study.limit_cycle_start})
-    y, t = np.abs(lc.lateral("y_1")), lc.t
-    out |= {"limit_cycle_run": lc, "limit_cycle_speed": lc.speed,
+    lc = simulate(system, study.limit_cycle_factor * vc, duration=study.limit_cycle_duration,
+                  initial={dof: study.limit_cycle_start})
+    y, t = np.abs(lc.lateral(dof)), lc.t
+    out |= {"limit_cycle_run": lc, "limit_cycle_dof": dof, "limit_cycle_speed": lc.speed,
             "limit_cycle_amplitude": y[t > t[-1] - study.window].max(),
             "limit_cycle_amplitude_before": y[(t > t[-1] - 2 * study.window)
                                               & (t <= t[-1] - study.window)].max(),
-            "limit_cycle_wavelength": wavelength(lc, "y_1", last_share=0.3),
-            "rigid_bogie_wavelength": rigid_bogie_wavelength(b, car.half_wheelbase)}
-    out["limit_cycle_over_klingel"] = out["limit_cycle_wavelength"] / b.klingel_wavelength()
-    out["limit_cycle_over_rigid_bogie"] = (out["limit_cycle_wavelength"]
-                                           / out["rigid_bogie_wavelength"])
-    if study.subcritical_start is not None:
-        out["lowest_limit_cycle_speed"] = _lowest_limit_cycle(study, b, vc)
-    return out
+            "limit_cycle_wavelength": wavelength(lc, dof, last_share=0.3)}
+    out["limit_cycle_over_klingel"] = out["limit_cycle_wavelength"] / system.klingel_wavelength()
+    out["limit_cycle_over_rigid_bogie"] = out["limit_cycle_wavelength"] / rigid_bogie
+    return {f"{key}_{k}": v for k, v in out.items()}
 
 
-def _lowest_limit_cycle(study: Study, b, vc: float) -> float:
+def _lowest_limit_cycle(study: Study, b, dof: str, vc: float) -> float:
     """The lowest speed [m/s] at which a large disturbance ends on a limit cycle (bisection
     between 0.5 v_c, assumed to decay, and v_c)."""
 
     def sustained(v: float) -> bool:
         run = simulate(b, v, duration=study.limit_cycle_duration,
-                       initial={"y_1": study.subcritical_start})
-        y, t = np.abs(run.lateral("y_1")), run.t
+                       initial={dof: study.subcritical_start})
+        y, t = np.abs(run.lateral(dof)), run.t
         return y[t > t[-1] - study.window].max() > 0.5 * study.contact.flange_clearance
 
     lo, hi = 0.5 * vc, vc
@@ -199,22 +209,24 @@ def _check_claims(res: dict, study: Study) -> None:
         if not abs(res[key] / lk - 1) < KLINGEL_TOL:
             raise SystemExit(f"hunting_stability: claim not met: {key} = {res[key]:.4f} m should "
                              f"be within {KLINGEL_TOL:g} of Klingel's {lk:.4f} m")
-    if not (res["growth_below"] < 0 < res["growth_above"]):
-        raise SystemExit(f"hunting_stability: claim not met: the disturbance should decay at "
-                         f"{1 - study.onset_bracket:g} v_c and grow at {1 + study.onset_bracket:g} "
-                         f"v_c: growth rates {res['growth_below']:.4g}, "
-                         f"{res['growth_above']:.4g} 1/s")
-    if study.onset_bracket > ONSET_TOL:
-        if not abs(res["onset_over_critical_minus_1"]) < ONSET_TOL:
-            raise SystemExit(f"hunting_stability: claim not met: onset {res['onset_speed']:.3f} m/s "
-                             f"should be within {ONSET_TOL:g} of the critical speed "
-                             f"{res['bogie_critical_speed']:.3f} m/s")
-    amp, before = res["limit_cycle_amplitude"], res["limit_cycle_amplitude_before"]
-    if not (abs(amp / before - 1) < STATIONARY_TOL and amp > study.contact.flange_clearance):
-        raise SystemExit(f"hunting_stability: claim not met: the limit cycle's amplitude "
-                         f"{amp * 1e3:.3f} mm (window before: {before * 1e3:.3f} mm) should be "
-                         f"stationary within {STATIONARY_TOL:g} and beyond the clearance "
-                         f"{study.contact.flange_clearance * 1e3:g} mm")
+    for key in ("bogie", "car"):
+        r = {k[len(key) + 1:]: v for k, v in res.items() if k.startswith(key + "_")}
+        if not (r["growth_below"] < 0 < r["growth_above"]):
+            raise SystemExit(f"hunting_stability: claim not met: {key}: the disturbance should "
+                             f"decay at {1 - study.onset_bracket:g} v_c and grow at "
+                             f"{1 + study.onset_bracket:g} v_c: growth rates "
+                             f"{r['growth_below']:.4g}, {r['growth_above']:.4g} 1/s")
+        if study.onset_bracket > ONSET_TOL:
+            if not abs(r["onset_over_critical_minus_1"]) < ONSET_TOL:
+                raise SystemExit(f"hunting_stability: claim not met: {key}: onset "
+                                 f"{r['onset_speed']:.3f} m/s should be within {ONSET_TOL:g} "
+                                 f"of the critical speed {r['critical_speed']:.3f} m/s")
+        amp, before = r["limit_cycle_amplitude"], r["limit_cycle_amplitude_before"]
+        if not (abs(amp / before - 1) < STATIONARY_TOL and amp > study.contact.flange_clearance):
+            raise SystemExit(f"hunting_stability: claim not met: {key}: the limit cycle's "
+                             f"amplitude {amp * 1e3:.3f} mm (window before: {before * 1e3:.3f} "
+                             f"mm) should be stationary within {STATIONARY_TOL:g} and beyond "
+                             f"the clearance {study.contact.flange_clearance * 1e3:g} mm")
 
 
 def _figure(study: Study, systems: dict, diagrams: dict, res: dict, path: Path) -> Path:
@@ -223,9 +235,10 @@ def _figure(study: Study, systems: dict, diagrams: dict, res: dict, path: Path) 
         v = np.array([m.speed for m in modes])
         ax[0, 0].plot(v * 3.6, [m.damping_ratio for m in modes], label=name)
         ax[0, 1].plot(v * 3.6, [m.wavelength for m in modes], label=name)
-    vc = res["bogie_critical_speed"]
     ax[0, 0].axhline(0, color="k", lw=0.8)
-    ax[0, 0].axvline(vc * 3.6, color="k", ls=":", label=f"bogie v_c = {vc * 3.6:.1f} km/h")
+    for key, ls in (("bogie", ":"), ("car", "-.")):
+        vc = res[f"{key}_critical_speed"]
+        ax[0, 0].axvline(vc * 3.6, color="k", ls=ls, label=f"{key} v_c = {vc * 3.6:.1f} km/h")
     ax[0, 0].set(xlabel="speed [km/h]", ylabel="damping ratio of the least damped mode [-]",
                  title="(a) stability diagram", ylim=(-0.2, 0.6))
     ax[0, 1].axhline(res["klingel_wavelength"], color="k", ls="--", label="Klingel")
@@ -233,25 +246,27 @@ def _figure(study: Study, systems: dict, diagrams: dict, res: dict, path: Path) 
                      label="rigid bogie (kinematic)")
     ax[0, 1].set(xlabel="speed [km/h]", ylabel="wavelength 2 pi v / omega [m]",
                  title="(b) wavelength of the least damped mode", ylim=(0, 60))
-    for f, run in res["bracket_runs"].items():
+    for f, run in res["bogie_bracket_runs"].items():
         ax[1, 0].semilogy(run.t, np.abs(run.lateral("y_1")), lw=0.8,
                           label=f"{f:.2f} v_c: sigma = "
                                 f"{growth_rate(run.t, run.lateral('y_1')):+.3f} 1/s")
     ax[1, 0].set(xlabel="t [s]", ylabel="|y_1| [m]",
                  title=f"(c) bogie, front wheelset from {study.disturbance * 1e3:g} mm")
-    lc = res["limit_cycle_run"]
-    ax[1, 1].plot(lc.t * lc.speed, lc.lateral("y_1") * 1e3, lw=0.8, label="y_1")
+    for key in ("bogie", "car"):
+        lc, dof = res[f"{key}_limit_cycle_run"], res[f"{key}_limit_cycle_dof"]
+        ax[1, 1].plot(lc.t * lc.speed, lc.lateral(dof) * 1e3, lw=0.8,
+                      label=f"{key} at {lc.speed * 3.6:.0f} km/h: wavelength "
+                            f"{res[f'{key}_limit_cycle_wavelength']:.2f} m = "
+                            f"{res[f'{key}_limit_cycle_over_klingel']:.3f} x Klingel")
     for s in (1, -1):
         ax[1, 1].axhline(s * study.contact.flange_clearance * 1e3, color="k", ls=":",
                          label="flangeway clearance" if s > 0 else None)
-    ax[1, 1].set(xlabel="distance [m]", ylabel="lateral displacement [mm]",
-                 title=f"(d) limit cycle at {lc.speed * 3.6:.0f} km/h: wavelength "
-                       f"{res['limit_cycle_wavelength']:.2f} m = "
-                       f"{res['limit_cycle_over_klingel']:.3f} x Klingel")
+    ax[1, 1].set(xlabel="distance [m]", ylabel="front wheelset lateral displacement [mm]",
+                 title=f"(d) limit cycles at {study.limit_cycle_factor:g} v_c")
     for a in ax.ravel():
         a.grid(True, alpha=0.3)
         a.legend(fontsize=8)
-    fig.suptitle(f"Hunting on rigid straight track: {systems['bogie'].name} and wheelsets of "
+    fig.suptitle(f"Hunting on rigid straight track: wheelsets, bogie and car of "
                  f"{study.vehicle}, conicity {study.contact.conicity:g}")
     fig.savefig(path, dpi=110)
     plt.close(fig)

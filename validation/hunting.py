@@ -22,8 +22,10 @@ SPEED_GRID = np.linspace(0.5, 2000.0, 400)
 #: [m] initial lateral displacement of the onset runs (a small disturbance: u ~ 1e-3 of the
 #: saturation, so the runs are linear to ~3e-4 of the creep forces)
 ONSET_DISTURBANCE = 1e-5
-#: [s] length of each onset run (30 hunting periods at 3.7 Hz)
-ONSET_DURATION = 8.0
+#: [s] length of each onset run: bogie 30 hunting periods at 3.7 Hz; the whole car 16 s, because
+#: its second bogie's hunting mode (0.5 1/s more damped, 0.02 Hz apart) beats in the front
+#: wheelset's envelope and biases an 8 s fit by -0.04 1/s at v_c (-3e-3 at 16 s)
+ONSET_DURATION = {"bogie": 8.0, "car": 16.0}
 #: [-] onset bracket (1 -+ this) v_c and the bisection's relative tolerance
 ONSET_BRACKET, ONSET_RTOL = 0.1, 1e-3
 
@@ -84,17 +86,18 @@ def hurwitz_case() -> tuple[dict, str]:
     return {"": worst}, "k_y, k_psi: eigenvalues / Routh-Hurwitz " + "; ".join(lines)
 
 
-def onset_case() -> tuple[dict, str]:
-    """The bogie of Zhai's car under a laterally fixed body: |onset / v_c - 1|, the onset
-    bisected in the nonlinear time simulation (SHE saturation, flange) on the growth of the
-    envelope from ONSET_DISTURBANCE."""
+def onset_case(model: str) -> tuple[dict, str]:
+    """``model`` "bogie" (Zhai's bogie under a laterally fixed body) or "car" (the whole car):
+    |onset / v_c - 1|, the onset bisected in the nonlinear time simulation (SHE saturation,
+    flange) on the growth of the front wheelset's envelope from ONSET_DISTURBANCE."""
     from vbi_exudyn.specs.creep import CreepContact
-    from vbi_exudyn.stability import bogie, critical_speed, onset_speed
+    from vbi_exudyn.stability import bogie, critical_speed, onset_speed, whole_car
 
-    b = bogie(_car(), CreepContact())
+    build, dof = {"bogie": (bogie, "y_1"), "car": (whole_car, "wheelset1.z")}[model]
+    b = build(_car(), CreepContact())
     vc = critical_speed(b, np.linspace(10.0, 400.0, 40))
-    vo = onset_speed(b, (1 - ONSET_BRACKET) * vc, (1 + ONSET_BRACKET) * vc, dof="y_1",
-                     disturbance=ONSET_DISTURBANCE, duration=ONSET_DURATION, rtol=ONSET_RTOL)
+    vo = onset_speed(b, (1 - ONSET_BRACKET) * vc, (1 + ONSET_BRACKET) * vc, dof=dof,
+                     disturbance=ONSET_DISTURBANCE, duration=ONSET_DURATION[model], rtol=ONSET_RTOL)
     return {"": abs(vo / vc - 1)}, (f"eigenvalues v_c = {vc:.3f} m/s ({vc * 3.6:.1f} km/h), "
                                     f"time-simulation onset {vo:.3f} m/s (bisection to "
                                     f"{ONSET_RTOL:g})")

@@ -845,7 +845,17 @@ def _hunting_cases() -> list[ValidationCase]:
             "5 %, the issue's: a small disturbance grows exactly where the least damped "
             "eigenvalue crosses zero; what remains is the bisection (1e-3) and the "
             "saturation's 1 - u/3 at u ~ 1e-3 (measured 3.9e-4)",
-            _hunting(hunting.onset_case), quick=False),
+            _hunting(lambda: hunting.onset_case("bogie")), quick=False),
+        ValidationCase(
+            "car_hunting_onset_vs_eigenvalues", "formulation",
+            "as bogie_hunting_onset_vs_eigenvalues, the whole car (the 27-DOF Car3D with "
+            "wheelset yaws, stability.systems.whole_car)",
+            "Zhai's whole car on rigid track: |onset speed from a 0.01 mm disturbance of the "
+            "front wheelset / critical speed from the eigenvalues - 1|", 5e-2,
+            "5 %, the issue's, as for the bogie; the two bogies' near-equal hunting modes beat "
+            "in the front wheelset's envelope, hence 16 s runs (an 8 s fit put the onset "
+            "+6.6e-3 off)",
+            _hunting(lambda: hunting.onset_case("car")), quick=False),
     ]
 
 
