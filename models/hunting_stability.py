@@ -96,7 +96,7 @@ QUICK = replace(STUDY, speeds=(5.0, 300.0, 40), onset_bracket=0.03, onset_rtol=N
                 window=2.0,
                 subcritical_start=None)
 
-#: [-] the issue's tolerances: wavelength against Klingel, onset against the critical speed
+#: [-] the agreements asked of the model: wavelength against Klingel, onset against the critical speed
 KLINGEL_TOL, ONSET_TOL = 1e-2, 5e-2
 #: [-] a limit cycle's amplitude changes by less than this between the last two windows
 STATIONARY_TOL = 1e-2

@@ -31,9 +31,9 @@ from vbi_exudyn.stability.systems import static_wheel_load
 
 #: [kg m^2] Zhai's wheelset yaw inertia (set B, J_z)
 YAW_INERTIA = 915.0
-#: [-] the issue's tolerance on the wavelength against Klingel's
+#: [-] the agreement asked of the wavelength against Klingel's
 KLINGEL_TOL = 1e-2
-#: [-] the issue's tolerance of the time simulation's onset against the eigenvalues' critical speed
+#: [-] the agreement asked of the time simulation's onset against the eigenvalues' critical speed
 ONSET_TOL = 5e-2
 
 
@@ -54,7 +54,7 @@ def test_massless_free_wheelset_hunts_at_klingels_wavelength(car):
 
 def test_free_wheelset_with_inertia_hunts_at_klingels_wavelength_at_low_speed(car):
     """With Zhai's mass and yaw inertia the wavelength departs from Klingel's as m v^2 / f
-    (measured +3.6e-4 at 20 m/s, +1.3e-2 at 50 m/s); at 5 m/s within the issue's 1 % by far
+    (measured +3.6e-4 at 20 m/s, +1.3e-2 at 50 m/s); at 5 m/s far within the 1 % asked
     (measured 3e-6), in the eigenvalues and in the nonlinear time simulation (at 10 m/s from
     1 mm: measured 2.9e-5)."""
     ws = free_wheelset(car, CreepContact())
@@ -141,7 +141,7 @@ def test_shen_hedrick_elkins_factor():
 def test_time_simulation_onset_brackets_the_critical_speed(car):
     """Bogie of Zhai's car under a body that does not move laterally: a 0.01 mm disturbance
     decays at 0.97 v_c and grows at 1.03 v_c, so the onset of the limit cycle lies within 3 % of
-    the eigenvalues' critical speed (the issue's 5 %); the growth rates match the least damped
+    the eigenvalues' critical speed (5 % asked); the growth rates match the least damped
     eigenvalue's real part to ~10 % (saturation lowers the creep forces by ~u/3 at small u)."""
     b = bogie(car, CreepContact())
     vc = critical_speed(b, np.linspace(10.0, 400.0, 40))

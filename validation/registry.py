@@ -824,9 +824,10 @@ def _hunting_cases() -> list[ValidationCase]:
             "free wheelset of Zhai's car (CreepContact defaults): |wavelength / Klingel - 1| of "
             "the least damped eigenvalue at 5 m/s and of the nonlinear time simulation at "
             "10 m/s from 1 mm", {"eigenvalue": 1e-2, "time simulation": 1e-2},
-            "1 %, the issue's: Klingel's motion is the massless limit; the wheelset's inertia "
-            "lengthens the wavelength by ~m v^2 / f (measured 9e-6 at 5 m/s, 3.7e-4 at 20 m/s, "
-            "1.2e-2 at 50 m/s), gravitational stiffness and spin by ~1e-6",
+            "1 %, the agreement asked of the creep model: Klingel's motion is the massless "
+            "limit; the wheelset's inertia lengthens the wavelength by ~m v^2 / f (measured "
+            "9e-6 at 5 m/s, 3.7e-4 at 20 m/s, 1.2e-2 at 50 m/s), gravitational stiffness and "
+            "spin by ~1e-6",
             _hunting(hunting.klingel_case)),
         ValidationCase(
             "wheelset_critical_speed_routh_hurwitz", "closed form",
@@ -842,8 +843,8 @@ def _hunting_cases() -> list[ValidationCase]:
             "spring; stability.nonlinear) against the linear eigenvalues (stability.eigen)",
             "bogie of Zhai's car under a laterally fixed body: |onset speed of the limit cycle "
             "from a 0.01 mm disturbance / critical speed from the eigenvalues - 1|", 5e-2,
-            "5 %, the issue's: a small disturbance grows exactly where the least damped "
-            "eigenvalue crosses zero; what remains is the bisection (1e-3) and the "
+            "5 %, the agreement asked of the two methods: a small disturbance grows exactly "
+            "where the least damped eigenvalue crosses zero; what remains is the bisection (1e-3) and the "
             "saturation's 1 - u/3 at u ~ 1e-3 (measured 3.9e-4)",
             _hunting(lambda: hunting.onset_case("bogie")), quick=False),
         ValidationCase(
@@ -852,7 +853,7 @@ def _hunting_cases() -> list[ValidationCase]:
             "wheelset yaws, stability.systems.whole_car)",
             "Zhai's whole car on rigid track: |onset speed from a 0.01 mm disturbance of the "
             "front wheelset / critical speed from the eigenvalues - 1|", 5e-2,
-            "5 %, the issue's, as for the bogie; the two bogies' near-equal hunting modes beat "
+            "5 %, as for the bogie; the two bogies' near-equal hunting modes beat "
             "in the front wheelset's envelope, hence 16 s runs (an 8 s fit put the onset "
             "+6.6e-3 off)",
             _hunting(lambda: hunting.onset_case("car")), quick=False),
