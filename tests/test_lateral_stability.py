@@ -15,10 +15,12 @@ from vbi_exudyn.specs.creep import CreepContact
 from vbi_exudyn.stability import (
     bogie,
     critical_speed,
+    eigenvalues,
     free_wheelset,
     growth_rate,
     least_damped,
     massless_yaw_critical_speed,
+    rigid_bogie_wavelength,
     simulate,
     sprung_wheelset,
     wavelength,
@@ -182,3 +184,21 @@ def test_whole_car_with_a_fixed_body_is_the_bogie(car):
     whole = whole_car(flat, contact, wheel_load=static_wheel_load(car))
     v_bogie = critical_speed(bogie(car, contact), np.linspace(10.0, 400.0, 40))
     assert critical_speed(whole, np.linspace(10.0, 400.0, 40)) == pytest.approx(v_bogie, rel=1e-3)
+
+
+def test_stiff_massless_bogie_hunts_at_the_rigid_bogie_wavelength(car):
+    """A bogie whose primary springs are near rigid (1e10 N/m), with no secondary stage and
+    (almost) no mass, hunts kinematically at L_w sqrt(1 + (f22 / f11)(l_t / l_a)^2)
+    (systems.rigid_bogie_wavelength; Wickens' form for f11 = f22): measured 2.4e-7 with k =
+    1e10 N/m; the primary springs' compliance leaves 8e-4 at 1e8 N/m."""
+    rigid = dataclasses.replace(
+        car, primary_stiffness=(1e10, car.primary_stiffness[1], 1e10),
+        secondary_stiffness=(1.0, car.secondary_stiffness[1], 1.0),
+        secondary_damping=(0.0, car.secondary_damping[1], 0.0))
+    b = bogie(rigid, CreepContact(spin=False), wheel_load=static_wheel_load(car))
+    b = dataclasses.replace(b, mass=1e-6 * b.mass)
+    ref = rigid_bogie_wavelength(b, car.half_wheelbase)
+    for v in (5.0, 50.0):
+        lam = eigenvalues(b, v)
+        hunting = lam[lam.imag > 0][np.argmax(lam[lam.imag > 0].real)]
+        assert 2 * np.pi * v / hunting.imag == pytest.approx(ref, rel=1e-4)

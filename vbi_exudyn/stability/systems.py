@@ -222,9 +222,18 @@ def bogie(car: Car3D, contact: CreepContact, *, yaw_inertia: float | None = None
 
 
 def rigid_bogie_wavelength(system: LateralSystem, half_wheelbase: float) -> float:
-    """Kinematic wavelength of a rigid two-axle bogie, L_b = L_w sqrt(1 + (l_t / l_a)^2)
-    (Wickens 2003, Sec. 4.3; Klingel's L_w)."""
-    return system.klingel_wavelength() * np.sqrt(1 + (half_wheelbase / system.half_gauge) ** 2)
+    """Kinematic wavelength [m] of a rigid, massless two-axle bogie on ``system``'s contact:
+
+        L_b = L_w sqrt(1 + (f22 / f11) (l_t / l_a)^2),
+
+    L_w Klingel's.  Derivation: the lateral forces balance when y' = -v psi, so wheelset i at
+    x_i = +-l_t slides laterally by -x_i psi' / v; the yaw balance of the longitudinal creep
+    (4 f11 l_a (gamma y / r0 - l_a psi' / v)) against the moment of that lateral creep
+    (4 f22 l_t^2 psi' / v) gives psi'; with f11 = f22 it is Wickens' (2003, Sec. 4.3)
+    L_w sqrt(1 + (l_t / l_a)^2)."""
+    ratio = system.creep.f22 / system.creep.f11
+    return system.klingel_wavelength() * np.sqrt(
+        1 + ratio * (half_wheelbase / system.half_gauge) ** 2)
 
 
 def whole_car(car: Car3D, contact: CreepContact, *, yaw_inertia: float | None = None,
