@@ -80,10 +80,12 @@ def _params(ws, *, ky, kpsi):
                 conicity=ws.contact.conicity, axle_load=2 * ws.wheel_load)
 
 
-@pytest.mark.parametrize("ky, kpsi", [(0.0, 1e5), (1e6, 1e6), (1e7, 1e6), (1e7, 1e4)])
+@pytest.mark.parametrize("ky, kpsi", [(0.0, 0.0), (0.0, 1e5), (1e6, 1e6), (1e7, 1e6), (1e7, 1e4)])
 def test_critical_speed_from_eigenvalues_is_routh_hurwitz(car, ky, kpsi):
     """Wickens' wheelset without spin: the eigenvalue bisection against the sign change of the
-    Hurwitz determinant written from the parameters (eigen.wheelset_hurwitz), both to 1e-6."""
+    Hurwitz determinant written from the parameters (eigen.wheelset_hurwitz), both to 1e-6.
+    (0, 0) is the free wheelset, which its gravitational stiffness alone keeps stable below
+    4.2 m/s (1.8 m/s with spin)."""
     ws = sprung_wheelset(car, CreepContact(spin=False),
                          lateral_stiffness=ky, yaw_stiffness=kpsi)
     vc = critical_speed(ws, np.linspace(0.5, 2000.0, 400))

@@ -834,7 +834,7 @@ def _hunting_cases() -> list[ValidationCase]:
             "Routh-Hurwitz of the characteristic quartic of Wickens' wheelset without spin, "
             "written from its parameters (stability.eigen.wheelset_hurwitz)",
             "|v_c from the eigenvalues (bisection) / v_c from the Hurwitz determinant's root - 1|, "
-            "worst of four (k_y, k_psi)", 1e-5,
+            "worst of five (k_y, k_psi), the free wheelset among them", 1e-5,
             "the same equations solved two ways: the bisection stops at 1e-6 of the speed, "
             "the root at 1e-12", _hunting(hunting.hurwitz_case)),
         ValidationCase(
