@@ -204,3 +204,15 @@ def test_stiff_massless_bogie_hunts_at_the_rigid_bogie_wavelength(car):
         lam = eigenvalues(b, v)
         hunting = lam[lam.imag > 0][np.argmax(lam[lam.imag > 0].real)]
         assert 2 * np.pi * v / hunting.imag == pytest.approx(ref, rel=1e-4)
+
+
+def test_refusals_name_the_argument_and_the_fix(car):
+    """A car without a wheelset yaw inertia, an initial state on a DOF the system lacks, and a
+    speed grid that starts above the critical speed are refused with the fix."""
+    with pytest.raises(ValueError, match="wheelset_yaw_inertia.*dataclasses.replace"):
+        bogie(dataclasses.replace(car, wheelset_yaw_inertia=None), CreepContact())
+    b = bogie(car, CreepContact())
+    with pytest.raises(ValueError, match=r"`initial` names \['y'\].*y_b"):
+        simulate(b, 50.0, duration=0.1, initial={"y": 1e-3})
+    with pytest.raises(ValueError, match="unstable already at the grid's first speed"):
+        critical_speed(b, np.array([200.0, 300.0]))
