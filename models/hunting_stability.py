@@ -18,11 +18,13 @@ its limit cycle) and ``hunting_stability.csv`` (the numbers below), and asserts:
   the eigenvalues at low speed and from the time simulation;
 * for the bogie and the whole car, the onset of hunting in the time simulation (a 0.01 mm
   disturbance of the front wheelset decays below it and grows above it) within 5 % of the
-  critical speed from the eigenvalues;
+  critical speed from the eigenvalues of the saturated law's tangent at rest (the treads'
+  constant spin preloads every contact: ``saturated_tangent``);
 * above the critical speed the motion settles into a limit cycle on the flanges (its amplitude
   stationary within 1 %, beyond the flangeway clearance).
 
-Reported, not asserted: the limit cycles' wavelengths over Klingel's and over the rigid bogie's
+Reported, not asserted: the critical speeds with Kalker's unsaturated coefficients (higher, by
+6-10 %), the limit cycles' wavelengths over Klingel's and over the rigid bogie's
 kinematic wavelength, and (full run) the lowest speed at which a large disturbance still ends
 on the bogie's limit cycle (the bifurcation is subcritical: saturation and flange).
 
@@ -53,6 +55,7 @@ from vbi_exudyn.stability import (  # noqa: E402
     least_damped,
     onset_speed,
     rigid_bogie_wavelength,
+    saturated_tangent,
     simulate,
     sprung_wheelset,
     stability_diagram,
@@ -115,9 +118,10 @@ def main(argv: list[str] | None = None) -> dict:
                "sprung wheelset": sprung_wheelset(car, study.contact),
                "bogie": bogie(car, study.contact), "whole car": whole_car(car, study.contact)}
     speeds = np.linspace(*study.speeds)
-    diagrams = {name: stability_diagram(s, speeds) for name, s in systems.items()}
+    diagrams = {name: stability_diagram(saturated_tangent(s), speeds)
+                for name, s in systems.items()}
     res = _klingel(study, systems["free wheelset"])
-    lb = rigid_bogie_wavelength(systems["bogie"], car.half_wheelbase)
+    lb = rigid_bogie_wavelength(saturated_tangent(systems["bogie"]), car.half_wheelbase)
     res["rigid_bogie_wavelength"] = lb
     res |= _hunting(study, "bogie", systems["bogie"], "y_1", speeds, lb)
     res |= _hunting(replace(study, growth_duration=study.car_growth_duration), "car",
@@ -125,7 +129,9 @@ def main(argv: list[str] | None = None) -> dict:
     if study.subcritical_start is not None:
         res["bogie_lowest_limit_cycle_speed"] = _lowest_limit_cycle(
             study, systems["bogie"], "y_1", res["bogie_critical_speed"])
-    res["sprung_critical_speed"] = critical_speed(systems["sprung wheelset"], speeds)
+    res["sprung_kalker_critical_speed"] = critical_speed(systems["sprung wheelset"], speeds)
+    res["sprung_critical_speed"] = critical_speed(saturated_tangent(systems["sprung wheelset"]),
+                                                  speeds)
     _figure(study, systems, diagrams, res, out / "hunting_stability.png")
     with (out / "hunting_stability.csv").open("w", newline="") as f:
         w = csv.writer(f)
@@ -153,7 +159,8 @@ def _klingel(study: Study, ws) -> dict:
 def _hunting(study: Study, key: str, system, dof: str, speeds, rigid_bogie: float) -> dict:
     """Critical speed, its onset in the time domain and the limit cycle of ``system`` (results
     keyed ``key``_...), the motion read on ``dof`` (the front wheelset's lateral)."""
-    vc = critical_speed(system, speeds)
+    tangent = saturated_tangent(system)
+    vc = critical_speed(tangent, speeds)
     if vc is None:
         raise SystemExit(f"hunting_stability: the {key} is stable up to {speeds[-1]} m/s: "
                          "raise the diagram's top speed")
@@ -162,10 +169,11 @@ def _hunting(study: Study, key: str, system, dof: str, speeds, rigid_bogie: floa
                         initial={dof: study.disturbance}) for f in factors}
     sigma = {f: growth_rate(r.t, r.lateral(dof)) for f, r in runs.items()}
     out = {"critical_speed": vc, "critical_speed_kmh": vc * 3.6,
-           "wavelength_at_critical": least_damped(system, vc).wavelength,
+           "kalker_critical_speed": critical_speed(system, speeds),
+           "wavelength_at_critical": least_damped(tangent, vc).wavelength,
            "growth_below": sigma[factors[0]], "growth_above": sigma[factors[1]],
-           "eigen_growth_below": least_damped(system, factors[0] * vc).eigenvalue.real,
-           "eigen_growth_above": least_damped(system, factors[1] * vc).eigenvalue.real,
+           "eigen_growth_below": least_damped(tangent, factors[0] * vc).eigenvalue.real,
+           "eigen_growth_above": least_damped(tangent, factors[1] * vc).eigenvalue.real,
            "onset_speed": None, "bracket_runs": runs}
     if study.onset_rtol is not None:
         out["onset_speed"] = onset_speed(system, factors[0] * vc, factors[1] * vc, dof=dof,
@@ -240,7 +248,8 @@ def _figure(study: Study, systems: dict, diagrams: dict, res: dict, path: Path) 
         vc = res[f"{key}_critical_speed"]
         ax[0, 0].axvline(vc * 3.6, color="k", ls=ls, label=f"{key} v_c = {vc * 3.6:.1f} km/h")
     ax[0, 0].set(xlabel="speed [km/h]", ylabel="damping ratio of the least damped mode [-]",
-                 title="(a) stability diagram", ylim=(-0.2, 0.6))
+                 title="(a) stability diagram (saturated law's tangent at rest)",
+                 ylim=(-0.2, 0.6))
     ax[0, 1].axhline(res["klingel_wavelength"], color="k", ls="--", label="Klingel")
     ax[0, 1].axhline(res["rigid_bogie_wavelength"], color="grey", ls="--",
                      label="rigid bogie (kinematic)")

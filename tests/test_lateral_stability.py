@@ -21,6 +21,7 @@ from vbi_exudyn.stability import (
     least_damped,
     massless_yaw_critical_speed,
     rigid_bogie_wavelength,
+    saturated_tangent,
     simulate,
     sprung_wheelset,
     wavelength,
@@ -75,7 +76,8 @@ def test_free_wheelset_without_gravitational_stiffness_is_unstable_at_every_spee
 
 def _params(ws, *, ky, kpsi):
     f = ws.creep
-    return dict(lateral_stiffness=ky, yaw_stiffness=kpsi, f11=f.f11, f22=f.f22,
+    return dict(lateral_stiffness=ky, yaw_stiffness=kpsi, f11=f.f11,
+                f22=f.f22 * ws.lateral_load_transfer,
                 wheel_radius=ws.wheel_radius, half_gauge=ws.half_gauge,
                 conicity=ws.contact.conicity, axle_load=2 * ws.wheel_load)
 
@@ -110,13 +112,19 @@ def test_critical_speed_without_yaw_inertia_is_the_closed_form(car):
     assert critical_speed(stiff, np.linspace(0.5, 2000.0, 400)) is None
 
 
-@pytest.mark.parametrize("spin", [True, False])
-def test_linear_matrices_are_the_jacobian_of_the_nonlinear_forces(car, spin):
-    """The eigenvalue model's C_creep / v and K_creep (systems.py, assembled per wheelset) and
-    the time simulation's forces per wheel (nonlinear.py, written separately) agree: central
-    differences of the unsaturated forces at the equilibrium, to round-off (1e-6)."""
-    contact = CreepContact(spin=spin, saturation="linear")
-    b = bogie(car, contact)
+@pytest.mark.parametrize("spin, saturation, tol", [
+    (True, "linear", 1e-6), (False, "linear", 1e-6), (False, "shen-hedrick-elkins", 1e-4),
+    (True, "shen-hedrick-elkins", 1e-3)])
+def test_linear_matrices_are_the_jacobian_of_the_nonlinear_forces(car, spin, saturation, tol):
+    """The eigenvalue model's C_creep / v and K_creep (systems.py, assembled per wheelset; for
+    the saturated law its tangent, systems.saturated_tangent) and the time simulation's forces
+    per wheel (nonlinear.py, written separately) agree: central differences of the forces at
+    the equilibrium, to round-off (1e-6 of the largest entry); saturated without spin to
+    1e-4 (the law's 1 - u/3 has a kink at u = 0, which the differences' step 1e-7 sees:
+    measured 1.8e-5); with spin and saturation to 1e-3, the tangent's left-out term (the spin
+    moment's constant part times the change of the saturation factor: measured 1.3e-4)."""
+    contact = CreepContact(spin=spin, saturation=saturation)
+    b = saturated_tangent(bogie(car, contact))
     v, n, h = 80.0, b.n, 1e-7
     jq, jdq = np.zeros((n, n)), np.zeros((n, n))
     for j in range(n):
@@ -125,8 +133,8 @@ def test_linear_matrices_are_the_jacobian_of_the_nonlinear_forces(car, spin):
         jq[:, j] = (generalized_forces(b, v, e, 0 * e) - generalized_forces(b, v, -e, 0 * e)) / 2 / h
         jdq[:, j] = (generalized_forces(b, v, 0 * e, e) - generalized_forces(b, v, 0 * e, -e)) / 2 / h
     scale_k, scale_c = np.abs(b.creep_stiffness()).max(), np.abs(b.creep_damping()).max() / v
-    assert np.abs(jq + b.creep_stiffness()).max() < 1e-6 * scale_k
-    assert np.abs(jdq + b.creep_damping() / v).max() < 1e-6 * scale_c
+    assert np.abs(jq + b.creep_stiffness()).max() < tol * scale_k
+    assert np.abs(jdq + b.creep_damping() / v).max() < tol * scale_c
 
 
 def test_shen_hedrick_elkins_factor():
@@ -144,16 +152,19 @@ def test_shen_hedrick_elkins_factor():
 
 def test_time_simulation_onset_brackets_the_critical_speed(car):
     """Bogie of Zhai's car under a body that does not move laterally: a 0.01 mm disturbance
-    decays at 0.97 v_c and grows at 1.03 v_c, so the onset of the limit cycle lies within 3 % of
-    the eigenvalues' critical speed (5 % asked); the growth rates match the least damped
-    eigenvalue's real part to ~10 % (saturation lowers the creep forces by ~u/3 at small u)."""
+    decays at 0.97 v_c and grows at 1.03 v_c, v_c from the eigenvalues of the saturated law's
+    tangent at rest (systems.saturated_tangent), so the onset of the limit cycle lies within
+    3 % of it (5 % asked); the growth rates match the least damped eigenvalue's real part
+    (measured 3e-3)."""
     b = bogie(car, CreepContact())
-    vc = critical_speed(b, np.linspace(10.0, 400.0, 40))
+    tangent = saturated_tangent(b)
+    vc = critical_speed(tangent, np.linspace(10.0, 400.0, 40))
     for factor, grows in ((1 - 0.6 * ONSET_TOL, False), (1 + 0.6 * ONSET_TOL, True)):
         run = simulate(b, factor * vc, duration=8.0, initial={"y_1": 1e-5})
         sigma = growth_rate(run.t, run.lateral("y_1"))
         assert (sigma > 0) == grows
-        assert sigma == pytest.approx(least_damped(b, factor * vc).eigenvalue.real, rel=0.2)
+        assert sigma == pytest.approx(least_damped(tangent, factor * vc).eigenvalue.real,
+                                      rel=0.02)
 
 
 @pytest.mark.slow
@@ -163,7 +174,7 @@ def test_hunting_grows_into_a_limit_cycle_on_the_flange(car):
     exceeds the flangeway clearance (the flange bounds it)."""
     contact = CreepContact()
     b = bogie(car, contact)
-    vc = critical_speed(b, np.linspace(10.0, 400.0, 40))
+    vc = critical_speed(saturated_tangent(b), np.linspace(10.0, 400.0, 40))
     run = simulate(b, 1.1 * vc, duration=20.0, initial={"y_1": 1e-3})
     y, t = np.abs(run.lateral("y_1")), run.t
     last, before = y[t > t[-1] - 4.0].max(), y[(t > t[-1] - 8.0) & (t <= t[-1] - 4.0)].max()

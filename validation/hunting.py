@@ -71,7 +71,8 @@ def hurwitz_case() -> tuple[dict, str]:
             return wheelset_hurwitz(speed=v, mass=car.wheelset_mass,
                                     yaw_inertia=car.wheelset_yaw_inertia,
                                     lateral_stiffness=ky, yaw_stiffness=kpsi, f11=f.f11,
-                                    f22=f.f22, wheel_radius=ws.wheel_radius,
+                                    f22=f.f22 * ws.lateral_load_transfer,
+                                    wheel_radius=ws.wheel_radius,
                                     half_gauge=ws.half_gauge, conicity=ws.contact.conicity,
                                     axle_load=2 * ws.wheel_load)
 
@@ -89,16 +90,25 @@ def hurwitz_case() -> tuple[dict, str]:
 
 def onset_case(model: str) -> tuple[dict, str]:
     """``model`` "bogie" (Zhai's bogie under a laterally fixed body) or "car" (the whole car):
-    |onset / v_c - 1|, the onset bisected in the nonlinear time simulation (SHE saturation,
-    flange) on the growth of the front wheelset's envelope from ONSET_DISTURBANCE."""
+    |onset / v_c - 1|, v_c from the eigenvalues of the saturated law's tangent at rest, the
+    onset bisected in the nonlinear time simulation (SHE saturation, flange) on the growth of
+    the front wheelset's envelope from ONSET_DISTURBANCE."""
     from vbi_exudyn.specs.creep import CreepContact
-    from vbi_exudyn.stability import bogie, critical_speed, onset_speed, whole_car
+    from vbi_exudyn.stability import (
+        bogie,
+        critical_speed,
+        onset_speed,
+        saturated_tangent,
+        whole_car,
+    )
 
     build, dof = {"bogie": (bogie, "y_1"), "car": (whole_car, "wheelset1.z")}[model]
     b = build(_car(), CreepContact())
-    vc = critical_speed(b, np.linspace(10.0, 400.0, 40))
+    vc = critical_speed(saturated_tangent(b), np.linspace(10.0, 400.0, 40))
+    v_kalker = critical_speed(b, np.linspace(10.0, 400.0, 40))
     vo = onset_speed(b, (1 - ONSET_BRACKET) * vc, (1 + ONSET_BRACKET) * vc, dof=dof,
                      disturbance=ONSET_DISTURBANCE, duration=ONSET_DURATION[model], rtol=ONSET_RTOL)
-    return {"": abs(vo / vc - 1)}, (f"eigenvalues v_c = {vc:.3f} m/s ({vc * 3.6:.1f} km/h), "
-                                    f"time-simulation onset {vo:.3f} m/s (bisection to "
-                                    f"{ONSET_RTOL:g})")
+    return {"": abs(vo / vc - 1)}, (f"eigenvalues (saturated tangent) v_c = {vc:.3f} m/s "
+                                    f"({vc * 3.6:.1f} km/h), time-simulation onset {vo:.3f} m/s "
+                                    f"(bisection to {ONSET_RTOL:g}); Kalker's unsaturated "
+                                    f"coefficients: {v_kalker:.3f} m/s")

@@ -840,12 +840,13 @@ def _hunting_cases() -> list[ValidationCase]:
         ValidationCase(
             "bogie_hunting_onset_vs_eigenvalues", "formulation",
             "nonlinear time simulation (Shen-Hedrick-Elkins saturation, Cooperrider's flange "
-            "spring; stability.nonlinear) against the linear eigenvalues (stability.eigen)",
+            "spring; stability.nonlinear) against the eigenvalues (stability.eigen) of its "
+            "tangent at rest (stability.saturated_tangent)",
             "bogie of Zhai's car under a laterally fixed body: |onset speed of the limit cycle "
             "from a 0.01 mm disturbance / critical speed from the eigenvalues - 1|", 5e-2,
             "5 %, the agreement asked of the two methods: a small disturbance grows exactly "
-            "where the least damped eigenvalue crosses zero; what remains is the bisection (1e-3) and the "
-            "saturation's 1 - u/3 at u ~ 1e-3 (measured 3.9e-4)",
+            "where the least damped eigenvalue of the tangent crosses zero; what remains is the "
+            "bisection (1e-3) and the tangent's left-out spin-moment term (1e-4)",
             _hunting(lambda: hunting.onset_case("bogie")), quick=False),
         ValidationCase(
             "car_hunting_onset_vs_eigenvalues", "formulation",

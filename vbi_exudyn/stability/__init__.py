@@ -22,11 +22,12 @@ from vbi_exudyn.stability.systems import (
     bogie,
     free_wheelset,
     rigid_bogie_wavelength,
+    saturated_tangent,
     sprung_wheelset,
     whole_car,
 )
 
 __all__ = ["LateralSystem", "Mode", "Run", "bogie", "critical_speed", "eigenvalues",
            "free_wheelset", "growth_rate", "least_damped", "massless_yaw_critical_speed", "onset_speed",
-           "rigid_bogie_wavelength", "simulate", "sprung_wheelset", "stability_diagram",
+           "rigid_bogie_wavelength", "saturated_tangent", "simulate", "sprung_wheelset", "stability_diagram",
            "wavelength", "wheelset_hurwitz", "whole_car"]

@@ -59,7 +59,8 @@ def wheel_creep(system: LateralSystem, speed: float, y: float, psi: float, dy: f
     f, c = system.creep, system.contact
     xi_x = side * (system.half_gauge * dpsi / speed - c.conicity * y / system.wheel_radius)
     xi_y = dy / speed + psi
-    phi = dpsi / speed if c.spin else 0.0
+    # the coned tread's contact angle gamma adds the constant spin s gamma / r0 (systems.py)
+    phi = dpsi / speed + side * c.conicity / system.wheel_radius if c.spin else 0.0
     f23, f33 = (f.f23, f.f33) if c.spin else (0.0, 0.0)
     fx, fy, mz = -f.f11 * xi_x, -f.f22 * xi_y + f23 * phi, -f23 * xi_y - f33 * phi
     if c.saturation == "linear":
@@ -85,7 +86,7 @@ def generalized_forces(system: LateralSystem, speed: float, q: np.ndarray,
         y, psi, dy, dpsi = q[w.lateral], q[w.yaw], dq[w.lateral], dq[w.yaw]
         for side in (1, -1):
             fx, fy, mz = wheel_creep(system, speed, y, psi, dy, dpsi, side)
-            out[w.lateral] += fy
+            out[w.lateral] += fy * system.lateral_load_transfer
             out[w.yaw] += side * la * fx + mz  # F_x at z = s l_a: moment s l_a F_x about +Y
         out[w.lateral] += flange_force(system, y) - system.lateral_gravity * y
     return out

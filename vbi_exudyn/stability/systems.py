@@ -10,7 +10,7 @@ Creepages of the wheel on side s = +1 (+Z^t) or -1, linear in the small coordina
 
     xi_x = s (l_a psi' / v - gamma y / r0)      longitudinal
     xi_y = y' / v + psi                         lateral (along the axle)
-    phi  = psi' / v                             spin perturbation
+    phi  = psi' / v + s gamma / r0              spin (the tread's contact angle gamma)
 
 and Kalker's linear law (our axes: Garg & Dukkipati's yaw about the downward normal is -psi)::
 
@@ -19,10 +19,15 @@ and Kalker's linear law (our axes: Garg & Dukkipati's yaw about the downward nor
 The longitudinal forces give the wheelset the yaw moment sum s l_a F_x; the lateral
 gravitational stiffness of a conical tread is W gamma / l_a (W = 2 Q the axle load: the
 wheelset rolls by gamma y / l_a and tilts both contact normals with it).  The constant spin
-+-gamma / r0 of the coned treads gives equal and opposite lateral forces on the two wheels and
-drops out; so does the yaw gravitational stiffness, zero for a cone on a rail crown to first
-order.  Collected over the wheelsets, the creep terms are ``C_creep / v`` and ``K_creep``, and
-the equations of motion are ``M q'' + (C_susp + C_creep / v) q' + (K_susp + K_creep) q = 0``.
+s gamma / r0 gives equal and opposite lateral forces on the two wheels and drops out of the
+linear law; under saturation it does not: it preloads each contact, and
+:func:`saturated_tangent` linearises the saturated law there.  The roll moment of the creep
+forces (the contacts lie r0 below the axle) shifts load between the wheels, whose tilted
+normals then add ~r0 gamma / l_a = 3 % to the lateral force (:func:`load_transfer`, a factor
+on each wheel's lateral creep force).  The yaw gravitational stiffness, zero for a cone on a
+rail crown to first order, is left out.  Collected over the wheelsets, the creep terms are
+``C_creep / v`` and ``K_creep``, and the equations of motion
+are ``M q'' + (C_susp + C_creep / v) q' + (K_susp + K_creep) q = 0``.
 
 Three systems (docs/lateral_stability.md):
 
@@ -40,6 +45,7 @@ Three systems (docs/lateral_stability.md):
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,6 +53,19 @@ import numpy as np
 from vbi_exudyn.specs.creep import CreepContact, KalkerCoefficients
 from vbi_exudyn.specs.vehicle import Car3D
 from vbi_exudyn.units import STANDARD_GRAVITY
+
+
+@dataclass(frozen=True)
+class CreepScale:
+    """Factors [-] on Kalker's coefficients in the linear equations: 1 = Kalker's linear law;
+    :func:`saturated_tangent` gives the tangent of the saturated law at the running state."""
+
+    longitudinal: float = 1.0  #: [-] on f11
+    lateral: float = 1.0  #: [-] on f22 and f23 in the lateral force
+    spin: float = 1.0  #: [-] on f23 and f33 in the spin moment
+
+
+KALKER = CreepScale()
 
 
 @dataclass(frozen=True)
@@ -74,6 +93,10 @@ class LateralSystem:
     creep: KalkerCoefficients  #: [N, N m, N m^2] Kalker's coefficients at the static wheel load
     #: [N/m] lateral gravitational stiffness of each wheelset (W gamma / l_a from the builders)
     lateral_gravity: float
+    #: [-] factor on each wheel's lateral creep force for the normal loads' transfer by its
+    #: roll moment (1 + r0 gamma / (l_a - r0 gamma) from the builders, :func:`load_transfer`)
+    lateral_load_transfer: float
+    creep_scale: CreepScale = KALKER  #: [-] factors on the coefficients (default Kalker's)
 
     @property
     def n(self) -> int:
@@ -81,26 +104,28 @@ class LateralSystem:
 
     def creep_damping(self) -> np.ndarray:
         """``C_creep`` [N s, N m s^2]: the creep forces' velocity terms are ``-C_creep q' / v``."""
-        f, la = self.creep, self.half_gauge
+        f, la, g = self.creep, self.half_gauge, self.creep_scale
         f23, f33 = (f.f23, f.f33) if self.contact.spin else (0.0, 0.0)
+        lat = g.lateral * self.lateral_load_transfer
         c = np.zeros((self.n, self.n))
         for w in self.wheelsets:
-            c[w.lateral, w.lateral] += 2 * f.f22
-            c[w.lateral, w.yaw] += -2 * f23
-            c[w.yaw, w.lateral] += 2 * f23
-            c[w.yaw, w.yaw] += 2 * f.f11 * la**2 + 2 * f33
+            c[w.lateral, w.lateral] += 2 * f.f22 * lat
+            c[w.lateral, w.yaw] += -2 * f23 * lat
+            c[w.yaw, w.lateral] += 2 * f23 * g.spin
+            c[w.yaw, w.yaw] += 2 * f.f11 * la**2 * g.longitudinal + 2 * f33 * g.spin
         return c
 
     def creep_stiffness(self) -> np.ndarray:
         """``K_creep`` [N/m, N m]: the creep and gravitational forces' displacement terms."""
         f, la, r0, gamma = self.creep, self.half_gauge, self.wheel_radius, self.contact.conicity
+        g = self.creep_scale
         f23 = f.f23 if self.contact.spin else 0.0
         k = np.zeros((self.n, self.n))
         for w in self.wheelsets:
             k[w.lateral, w.lateral] += self.lateral_gravity
-            k[w.lateral, w.yaw] += 2 * f.f22
-            k[w.yaw, w.lateral] += -2 * f.f11 * la * gamma / r0
-            k[w.yaw, w.yaw] += 2 * f23
+            k[w.lateral, w.yaw] += 2 * f.f22 * g.lateral * self.lateral_load_transfer
+            k[w.yaw, w.lateral] += -2 * f.f11 * la * gamma / r0 * g.longitudinal
+            k[w.yaw, w.yaw] += 2 * f23 * g.spin
         return k
 
     def matrices(self, speed: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -119,6 +144,51 @@ class LateralSystem:
         return 2 * np.pi * np.sqrt(self.wheel_radius * self.half_gauge / self.contact.conicity)
 
 
+def spin_preload(system: LateralSystem) -> float:
+    """u0 [-]: the share of the friction limit that the coned treads' constant spin takes on
+    each wheel at rest.  The tread's contact angle gamma makes the spin creepage
+    psi' / v + s gamma / r0 (module doc, before linearising); its constant part gives each wheel
+    the lateral force s f23 gamma / r0, opposite on the two wheels, so u0 = f23 gamma /
+    (r0 mu Q); 0 without spin or saturation."""
+    c = system.contact
+    if not c.spin or c.saturation == "linear":
+        return 0.0
+    return system.creep.f23 * c.conicity / (system.wheel_radius * c.friction * system.wheel_load)
+
+
+def saturated_tangent(system: LateralSystem) -> LateralSystem:
+    """The system linearised about its running state with the saturated creep law (Shen-
+    Hedrick-Elkins, nonlinear.py) instead of Kalker's: at rest each wheel already carries the
+    constant spin force (u0 = :func:`spin_preload`), so a small creepage meets the law's
+    tangent there.  With F' = mu Q (u - u^2/3 + u^3/27) along the resultant and the secant
+    factor s(u) = F'/F = 1 - u/3 + u^2/27 across it:
+
+        lateral (along the preload):    dF'/dF = 1 - 2 u0/3 + u0^2/9,
+        longitudinal (across it):       s(u0),
+        spin moment:                    s(u0)
+
+    (the spin moment's own constant part f33 gamma / r0, ~6 N m, times ds is left out: a yaw
+    moment of 1e-4 m times the lateral force).  Kalker's law and spin-free contacts give 1."""
+    u = spin_preload(system)
+    secant = 1 - u / 3 + u * u / 27
+    return dataclasses.replace(system, creep_scale=CreepScale(
+        longitudinal=secant, lateral=1 - 2 * u / 3 + u * u / 9, spin=secant))
+
+
+def load_transfer(wheel_radius: float, half_gauge: float, conicity: float) -> float:
+    """Factor [-] on the lateral creep force of a wheelset held in roll by its two rails.
+
+    The creep forces F act at the contacts, r0 below the axle: their roll moment -r0 F is
+    carried by the normal loads, N_right - N_left = -r0 F / (l_a - r0 gamma) (the normals,
+    tilted by the treads' slope, have the arm l_a - r0 gamma).  Tilted inward by gamma, they
+    push the wheelset laterally by -gamma (N_right - N_left) = r0 gamma F / (l_a - r0 gamma):
+    along F.  So the lateral force is F (1 + r0 gamma / (l_a - r0 gamma)), 3.1 % more for
+    Zhai's wheelset on a 1/20 cone; a formulation whose normal forces come from the wheelset's
+    roll equilibrium (both solvers) has it on its own.  The roll moments of the suspension on
+    the wheelset are left out."""
+    return 1 + wheel_radius * conicity / (half_gauge - wheel_radius * conicity)
+
+
 def gravitational_stiffness(axle_load: float, conicity: float, half_gauge: float) -> float:
     """Lateral gravitational stiffness W gamma / l_a [N/m] of a conical tread (module doc)."""
     return axle_load * conicity / half_gauge
@@ -134,7 +204,9 @@ def _contact(car: Car3D, contact: CreepContact, wheel_load: float | None) -> dic
     q = static_wheel_load(car) if wheel_load is None else wheel_load
     return dict(wheel_load=q, wheel_radius=car.wheel_radius, half_gauge=car.half_gauge,
                 contact=contact, creep=contact.coefficients(q, car.wheel_radius),
-                lateral_gravity=gravitational_stiffness(2 * q, contact.conicity, car.half_gauge))
+                lateral_gravity=gravitational_stiffness(2 * q, contact.conicity, car.half_gauge),
+                lateral_load_transfer=load_transfer(car.wheel_radius, car.half_gauge,
+                                                    contact.conicity))
 
 
 def _yaw_inertia(car: Car3D, yaw_inertia: float | None) -> float:
@@ -224,14 +296,17 @@ def bogie(car: Car3D, contact: CreepContact, *, yaw_inertia: float | None = None
 def rigid_bogie_wavelength(system: LateralSystem, half_wheelbase: float) -> float:
     """Kinematic wavelength [m] of a rigid, massless two-axle bogie on ``system``'s contact:
 
-        L_b = L_w sqrt(1 + (f22 / f11) (l_t / l_a)^2),
+        L_b = L_w sqrt(1 + (f22' / f11') (l_t / l_a)^2),
 
-    L_w Klingel's.  Derivation: the lateral forces balance when y' = -v psi, so wheelset i at
-    x_i = +-l_t slides laterally by -x_i psi' / v; the yaw balance of the longitudinal creep
-    (4 f11 l_a (gamma y / r0 - l_a psi' / v)) against the moment of that lateral creep
-    (4 f22 l_t^2 psi' / v) gives psi'; with f11 = f22 it is Wickens' (2003, Sec. 4.3)
-    L_w sqrt(1 + (l_t / l_a)^2)."""
-    ratio = system.creep.f22 / system.creep.f11
+    L_w Klingel's, f22' and f11' the lateral and longitudinal coefficients as the equations
+    use them (times ``creep_scale`` and, laterally, ``lateral_load_transfer``).  Derivation:
+    the lateral forces balance when y' = -v psi, so wheelset i at x_i = +-l_t slides laterally
+    by -x_i psi' / v; the yaw balance of the longitudinal creep (4 f11' l_a (gamma y / r0 -
+    l_a psi' / v)) against the moment of that lateral creep (4 f22' l_t^2 psi' / v) gives psi';
+    with f11' = f22' it is Wickens' (2003, Sec. 4.3) L_w sqrt(1 + (l_t / l_a)^2)."""
+    g = system.creep_scale
+    ratio = (system.creep.f22 * g.lateral * system.lateral_load_transfer
+             / (system.creep.f11 * g.longitudinal))
     return system.klingel_wavelength() * np.sqrt(
         1 + ratio * (half_wheelbase / system.half_gauge) ** 2)
 
