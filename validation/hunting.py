@@ -112,3 +112,52 @@ def onset_case(model: str) -> tuple[dict, str]:
                                     f"({vc * 3.6:.1f} km/h), time-simulation onset {vo:.3f} m/s "
                                     f"(bisection to {ONSET_RTOL:g}); Kalker's unsaturated "
                                     f"coefficients: {v_kalker:.3f} m/s")
+
+
+#: [-] the condensation solver's runs at (1 -+ this) v_c of the whole car
+VBI_BRACKET = 0.03
+#: [s] and [s] their length and step; the growth rate is fitted after VBI_SETTLE
+VBI_DURATION, VBI_DT, VBI_SETTLE = 10.0, 1e-3, 2.0
+#: [m] the disturbance: alignment irregularities of 1-1.2 m wavelength only, far from the
+#: hunting wavelength (~31 m), which start the lateral motion (~0.2 mm) without forcing it
+VBI_WAVELENGTHS = (1.0, 1.2)
+
+
+def condensation_case() -> tuple[dict, str]:
+    """The whole car in the condensation solver with creep (the 31-DOF car, its own creep law;
+    a 30 m bridge, then the rigid track beyond it): the growth rates of the front wheelset's
+    lateral motion at (1 -+ VBI_BRACKET) v_c, interpolated to zero, against v_c from the
+    eigenvalues of stability.whole_car's saturated tangent."""
+    from vbi_exudyn import (
+        Bridge,
+        Irregularities,
+        Scenario,
+        SolverOptions,
+        TrackPosition,
+        solve,
+        table1_section,
+    )
+    from vbi_exudyn.specs.creep import CreepContact
+    from vbi_exudyn.stability import critical_speed, growth_rate, saturated_tangent, whole_car
+
+    car, contact = _car(), CreepContact()
+    vc = critical_speed(saturated_tangent(whole_car(car, contact)), np.linspace(10.0, 400.0, 40))
+    bridge = Bridge(spans=(30.0,), section=table1_section(), elements_per_span=6,
+                    track=TrackPosition(e1=-0.75, e2=0.75))
+    speeds = ((1 - VBI_BRACKET) * vc, (1 + VBI_BRACKET) * vc)
+    sigma = []
+    for v in speeds:
+        sc = Scenario(bridge=bridge, train=car, speed=v, creep=contact,
+                      irregularities=Irregularities(seed=3, vertical=False, n_terms=50,
+                                                    wavelengths=VBI_WAVELENGTHS),
+                      front_start=0.0, duration=VBI_DURATION)
+        r = solve(sc, "condensation", options=SolverOptions(dt=VBI_DT))
+        i = r.vehicle_dofs.index("vehicle0.wheelset1.z")
+        y = r.vehicle_equilibrium[i] + r.vehicle_displacement[:, i]
+        settled = r.t > VBI_SETTLE
+        sigma.append(growth_rate(r.t[settled], y[settled]))
+    onset = speeds[0] - sigma[0] * (speeds[1] - speeds[0]) / (sigma[1] - sigma[0])
+    return {"": abs(onset / vc - 1)}, (
+        f"eigenvalues (saturated tangent) v_c = {vc:.3f} m/s; condensation solver: growth "
+        f"{sigma[0]:+.4f} 1/s at {speeds[0]:.2f} m/s, {sigma[1]:+.4f} 1/s at {speeds[1]:.2f} "
+        f"m/s, zero at {onset:.3f} m/s")

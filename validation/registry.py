@@ -858,6 +858,18 @@ def _hunting_cases() -> list[ValidationCase]:
             "in the front wheelset's envelope, hence 16 s runs (an 8 s fit put the onset "
             "+6.6e-3 off)",
             _hunting(lambda: hunting.onset_case("car")), quick=False),
+        ValidationCase(
+            "car_hunting_condensation_vs_eigenvalues", "formulation",
+            "the condensation solver with creep (31-DOF car, its own creep law, "
+            "solvers/condensation/creep.py) against stability.whole_car's eigenvalues",
+            "Zhai's car on a 30 m bridge and the rigid track beyond, 10 s: the speed where the "
+            "growth rate of the front wheelset's lateral motion (at 0.97 and 1.03 v_c, "
+            "interpolated) is zero / the critical speed from the eigenvalues of the saturated "
+            "tangent - 1", 5e-2,
+            "5 %, as for the time simulation's onset; the two share only the parameters (the "
+            "car and the creep coefficients): measured 3.6e-3 (the condensation solver's "
+            "suspension and contact kinematics are its own)",
+            _hunting(hunting.condensation_case), quick=False),
     ]
 
 
