@@ -48,7 +48,7 @@ def car():
 def test_massless_free_wheelset_hunts_at_klingels_wavelength(car):
     """The free wheelset in the massless limit follows Klingel's motion exactly: its
     eigenvalue's wavelength 2 pi v / omega is 2 pi sqrt(r0 l_a / gamma) at any speed (up to the
-    gravitational stiffness's W gamma / l_a against the creep forces, ~1e-7: measured 2.5e-7)."""
+    gravitational stiffness and the spin terms against the creep forces: measured 4.3e-6)."""
     ws = free_wheelset(car, CreepContact(), mass_scale=1e-6)
     for v in (10.0, 50.0, 100.0):
         assert least_damped(ws, v).wavelength / ws.klingel_wavelength() - 1 == pytest.approx(
@@ -57,9 +57,9 @@ def test_massless_free_wheelset_hunts_at_klingels_wavelength(car):
 
 def test_free_wheelset_with_inertia_hunts_at_klingels_wavelength_at_low_speed(car):
     """With Zhai's mass and yaw inertia the wavelength departs from Klingel's as m v^2 / f
-    (measured +3.6e-4 at 20 m/s, +1.3e-2 at 50 m/s); at 5 m/s far within the 1 % asked
-    (measured 3e-6), in the eigenvalues and in the nonlinear time simulation (at 10 m/s from
-    1 mm: measured 2.9e-5)."""
+    (measured +3.6e-4 at 20 m/s, +1.2e-2 at 50 m/s); at 5 m/s far within the 1 % asked
+    (measured 9e-6), in the eigenvalues and in the nonlinear time simulation (at 10 m/s from
+    1 mm: measured 4.1e-5)."""
     ws = free_wheelset(car, CreepContact())
     assert abs(least_damped(ws, 5.0).wavelength / ws.klingel_wavelength() - 1) < KLINGEL_TOL / 100
     run = simulate(ws, 10.0, duration=8.0, initial={"y": 1e-3})
