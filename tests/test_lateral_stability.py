@@ -87,7 +87,7 @@ def test_critical_speed_from_eigenvalues_is_routh_hurwitz(car, ky, kpsi):
     """Wickens' wheelset without spin: the eigenvalue bisection against the sign change of the
     Hurwitz determinant written from the parameters (eigen.wheelset_hurwitz), both to 1e-6.
     (0, 0) is the free wheelset, which its gravitational stiffness alone keeps stable below
-    4.2 m/s (1.8 m/s with spin)."""
+    4.18 m/s (1.7 m/s with spin)."""
     ws = sprung_wheelset(car, CreepContact(spin=False),
                          lateral_stiffness=ky, yaw_stiffness=kpsi)
     vc = critical_speed(ws, np.linspace(0.5, 2000.0, 400))

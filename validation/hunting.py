@@ -15,7 +15,7 @@ KLINGEL_EIGEN_SPEED = 5.0
 #: [m/s, s] its nonlinear time simulation from 1 mm: five periods of Klingel's motion
 KLINGEL_SIM_SPEED, KLINGEL_SIM_DURATION = 10.0, 8.0
 #: [N/m, N m/rad] (k_y, k_psi) of the Routh-Hurwitz cases: the free wheelset (its gravitational
-#: stiffness alone, 4.2 m/s), soft springs, Zhai's lateral with soft yaw (critical speeds 20-234
+#: stiffness alone, 4.2 m/s), soft springs, Zhai's lateral with soft yaw (critical speeds 20-228
 #: m/s; Zhai's full primary yaw stiffness is stable beyond 2000 m/s)
 HURWITZ_SPRINGS = ((0.0, 0.0), (0.0, 1e5), (1e6, 1e6), (1e7, 1e6), (1e7, 1e4))
 #: [m/s] grid on which the critical speeds are bracketed before bisection

@@ -826,7 +826,7 @@ def _hunting_cases() -> list[ValidationCase]:
             "10 m/s from 1 mm", {"eigenvalue": 1e-2, "time simulation": 1e-2},
             "1 %, the agreement asked of the creep model: Klingel's motion is the massless "
             "limit; the wheelset's inertia lengthens the wavelength by ~m v^2 / f (measured "
-            "9e-6 at 5 m/s, 3.7e-4 at 20 m/s, 1.2e-2 at 50 m/s), gravitational stiffness and "
+            "9e-6 at 5 m/s, 3.6e-4 at 20 m/s, 1.2e-2 at 50 m/s), gravitational stiffness and "
             "spin by ~1e-6",
             _hunting(hunting.klingel_case)),
         ValidationCase(
