@@ -12,7 +12,9 @@ Cooperrider's flange spring beyond 9.1 mm) and three lateral models of ``vbi_exu
 
 Writes ``hunting_stability.png`` (the stability diagram: damping ratio and wavelength of the
 least damped mode against speed; the bogie's lateral motion below and above the critical speed;
-its limit cycle) and ``hunting_stability.csv`` (the numbers below), and asserts:
+its limit cycle), ``hunting_stability.csv`` (the numbers below) and
+``critical_speed_vs_conicity.png`` / ``.csv`` (the bogie's and the car's critical speeds from
+1/40 to 0.4 conicity), and asserts:
 
 * the free wheelset's wavelength against Klingel's 2 pi sqrt(r0 l_a / gamma) within 1 %, from
   the eigenvalues at low speed and from the time simulation;
@@ -85,6 +87,10 @@ class Study:
     limit_cycle_start: float = 1e-3  #: [m] its initial lateral displacement
     limit_cycle_duration: float = 20.0  #: [s]
     window: float = 4.0  #: [s] the stationarity check compares the last two such windows
+    #: [-] equivalent conicities of the critical-speed sweep (new 1/40 to worn 0.4)
+    conicities: tuple[float, ...] = tuple(np.geomspace(0.025, 0.4, 13))
+    #: [m/s, m/s, -] speed grid of that sweep (a low conicity hunts beyond 300 m/s)
+    sweep_speeds: tuple[float, float, int] = (2.0, 800.0, 200)
     #: [m] large disturbance of the subcritical search; None: skip it
     subcritical_start: float | None = 12e-3
     subcritical_rtol: float = 1e-2  #: [-] its bisection tolerance
@@ -95,6 +101,7 @@ STUDY = Study()
 #: bisected from 6 s runs (20 peaks), a shorter limit-cycle run (10 s: the amplitude settles
 #: within ~6 s at 1.1 v_c from 1 mm) and no subcritical search
 QUICK = replace(STUDY, speeds=(5.0, 300.0, 40), onset_bracket=0.03, onset_rtol=None,
+                conicities=(0.025, 0.05, 0.1, 0.2, 0.4), sweep_speeds=(2.0, 800.0, 80),
                 growth_duration=6.0, car_growth_duration=6.0, limit_cycle_duration=10.0,
                 window=2.0,
                 subcritical_start=None)
@@ -133,6 +140,15 @@ def main(argv: list[str] | None = None) -> dict:
     res["sprung_critical_speed"] = critical_speed(saturated_tangent(systems["sprung wheelset"]),
                                                   speeds)
     _figure(study, systems, diagrams, res, out / "hunting_stability.png")
+    sweep = _conicity_sweep(study, car)
+    _sweep_figure(study, sweep, out / "critical_speed_vs_conicity.png")
+    with (out / "critical_speed_vs_conicity.csv").open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["conicity", "bogie_tangent", "bogie_kalker", "car_tangent", "car_kalker"])
+        for g in study.conicities:
+            w.writerow([g] + [sweep[k, law, g] for k in ("bogie", "car")
+                              for law in ("tangent", "kalker")])
+    res["conicity_sweep"] = sweep
     with (out / "hunting_stability.csv").open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["quantity", "value"])
@@ -191,6 +207,39 @@ def _hunting(study: Study, key: str, system, dof: str, speeds, rigid_bogie: floa
     out["limit_cycle_over_klingel"] = out["limit_cycle_wavelength"] / system.klingel_wavelength()
     out["limit_cycle_over_rigid_bogie"] = out["limit_cycle_wavelength"] / rigid_bogie
     return {f"{key}_{k}": v for k, v in out.items()}
+
+
+def _conicity_sweep(study: Study, car) -> dict:
+    """Critical speeds [m/s] of the bogie and the whole car against the conicity: the saturated
+    tangent's and Kalker's (None where stable on the sweep's grid)."""
+    speeds = np.linspace(*study.sweep_speeds)
+    out = {}
+    for gamma in study.conicities:
+        contact = replace(study.contact, conicity=float(gamma))
+        for key, build in (("bogie", bogie), ("car", whole_car)):
+            system = build(car, contact)
+            out[key, "tangent", gamma] = critical_speed(saturated_tangent(system), speeds)
+            out[key, "kalker", gamma] = critical_speed(system, speeds)
+    return out
+
+
+def _sweep_figure(study: Study, sweep: dict, path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
+    g = np.array(study.conicities)
+    for key, color in (("bogie", "C2"), ("car", "C3")):
+        for law, ls in (("tangent", "-"), ("kalker", "--")):
+            v = [sweep[key, law, x] for x in study.conicities]
+            v = np.array([np.nan if x is None else 3.6 * x for x in v])
+            ax.semilogx(g, v, ls, color=color, marker="o", ms=3,
+                        label=f"{key}, {'saturated tangent' if law == 'tangent' else 'Kalker'}")
+    ax.axvline(study.contact.conicity, color="k", ls=":", lw=1, label="default conicity")
+    ax.set(xlabel="equivalent conicity [-]", ylabel="critical speed [km/h]",
+           title="Critical speed against conicity (rigid straight track)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def _lowest_limit_cycle(study: Study, b, dof: str, vc: float) -> float:
