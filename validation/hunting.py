@@ -123,11 +123,12 @@ VBI_DURATION, VBI_DT, VBI_SETTLE = 10.0, 1e-3, 2.0
 VBI_WAVELENGTHS = (1.0, 1.2)
 
 
-def condensation_case() -> tuple[dict, str]:
-    """The whole car in the condensation solver with creep (the 31-DOF car, its own creep law;
-    a 30 m bridge, then the rigid track beyond it): the growth rates of the front wheelset's
-    lateral motion at (1 -+ VBI_BRACKET) v_c, interpolated to zero, against v_c from the
-    eigenvalues of stability.whole_car's saturated tangent."""
+def bridge_solver_case(solver: str) -> tuple[dict, str]:
+    """The whole car in a bridge formulation with creep, ``solver`` "condensation" (the 31-DOF
+    car, its own creep law) or "exudyn" (once it implements creep); a 30 m bridge, then the
+    rigid track beyond it: the growth rates of the front wheelset's lateral motion at
+    (1 -+ VBI_BRACKET) v_c, interpolated to zero, against v_c from the eigenvalues of
+    stability.whole_car's saturated tangent."""
     from vbi_exudyn import (
         Bridge,
         Irregularities,
@@ -151,13 +152,13 @@ def condensation_case() -> tuple[dict, str]:
                       irregularities=Irregularities(seed=3, vertical=False, n_terms=50,
                                                     wavelengths=VBI_WAVELENGTHS),
                       front_start=0.0, duration=VBI_DURATION)
-        r = solve(sc, "condensation", options=SolverOptions(dt=VBI_DT))
+        r = solve(sc, solver, options=SolverOptions(dt=VBI_DT))
         i = r.vehicle_dofs.index("vehicle0.wheelset1.z")
         y = r.vehicle_equilibrium[i] + r.vehicle_displacement[:, i]
         settled = r.t > VBI_SETTLE
         sigma.append(growth_rate(r.t[settled], y[settled]))
     onset = speeds[0] - sigma[0] * (speeds[1] - speeds[0]) / (sigma[1] - sigma[0])
     return {"": abs(onset / vc - 1)}, (
-        f"eigenvalues (saturated tangent) v_c = {vc:.3f} m/s; condensation solver: growth "
+        f"eigenvalues (saturated tangent) v_c = {vc:.3f} m/s; {solver}: growth "
         f"{sigma[0]:+.4f} 1/s at {speeds[0]:.2f} m/s, {sigma[1]:+.4f} 1/s at {speeds[1]:.2f} "
         f"m/s, zero at {onset:.3f} m/s")

@@ -869,7 +869,7 @@ def _hunting_cases() -> list[ValidationCase]:
             "5 %, as for the time simulation's onset; the two share only the parameters (the "
             "car and the creep coefficients): measured 3.6e-3 (the condensation solver's "
             "suspension and contact kinematics are its own)",
-            _hunting(hunting.condensation_case), quick=False),
+            _hunting(lambda: hunting.bridge_solver_case("condensation")), quick=False),
     ]
 
 
