@@ -8,11 +8,13 @@ F = sqrt(F_x^2 + F_y^2) and u = F / (mu Q),
 
     F' = mu Q (u - u^2 / 3 + u^3 / 27)   for u < 3,   mu Q beyond,
 
-and F_x, F_y and the spin moment are scaled by F' / F.  The flange adds, beyond the clearance
-d, the lateral force -k_f (|y| - d) sign(y) on the wheelset.  Everything else (suspension,
-gravitational stiffness, conical rolling radii r0 +- gamma y) stays linear, so at small
-amplitude the equations are those of eigen.py and a small disturbance grows exactly where the
-least damped eigenvalue crosses zero.
+and F_x, F_y and the spin moment are scaled by F' / F; the lateral force, times the load
+transfer factor, goes to the wheelset.  The treads' constant spin preloads each contact, so at
+small amplitude the equations are those of the saturated law's tangent at rest
+(systems.saturated_tangent) and a small disturbance grows exactly where its least damped
+eigenvalue crosses zero.  The flange adds, beyond the clearance d, the lateral force
+-k_f (|y| - d) sign(y) on the wheelset.  Everything else (suspension, gravitational
+stiffness, conical rolling radii r0 +- gamma y) stays linear.
 
 The onset of hunting in the time domain: from a small initial lateral displacement, the growth
 rate of the envelope of a wheelset's lateral motion (a straight-line fit of the log of its
