@@ -805,6 +805,75 @@ def _beam_frequency_cases() -> list[ValidationCase]:
         for name in bf.CASES]
 
 
+# ---- emergent hunting on rigid track (validation/hunting.py, docs/lateral_stability.md)
+def _hunting(run) -> Callable[[], Outcome]:
+    def case() -> Outcome:
+        errors, detail = run()
+        worst = max(errors, key=errors.get)
+        return Outcome(errors[worst], detail, errors=errors if len(errors) > 1 else {},
+                       worst=worst if len(errors) > 1 else "")
+    return case
+
+
+def _hunting_cases() -> list[ValidationCase]:
+    from vbi_exudyn.validation import hunting
+
+    return [
+        ValidationCase(
+            "free_wheelset_klingel_wavelength", "closed form",
+            "Klingel 1883: L = 2 pi sqrt(r0 l_a / gamma); Wickens 2003, Sec. 4.2",
+            "free wheelset of Zhai's car (CreepContact defaults): |wavelength / Klingel - 1| of "
+            "the least damped eigenvalue at 5 m/s and of the nonlinear time simulation at "
+            "10 m/s from 1 mm", {"eigenvalue": 1e-2, "time simulation": 1e-2},
+            "1 %, the agreement asked of the creep model: Klingel's motion is the massless "
+            "limit; the wheelset's inertia lengthens the wavelength by ~m v^2 / f (measured "
+            "9e-6 at 5 m/s, 3.6e-4 at 20 m/s, 1.2e-2 at 50 m/s), gravitational stiffness and "
+            "spin by ~1e-6",
+            _hunting(hunting.klingel_case)),
+        ValidationCase(
+            "wheelset_critical_speed_routh_hurwitz", "closed form",
+            "Routh-Hurwitz of the characteristic quartic of Wickens' wheelset without spin, "
+            "written from its parameters (stability.eigen.wheelset_hurwitz)",
+            "|v_c from the eigenvalues (bisection) / v_c from the Hurwitz determinant's root - 1|, "
+            "worst of five (k_y, k_psi), the free wheelset among them", 1e-5,
+            "the same equations solved two ways: the bisection stops at 1e-6 of the speed, "
+            "the root at 1e-12", _hunting(hunting.hurwitz_case)),
+        ValidationCase(
+            "bogie_hunting_onset_vs_eigenvalues", "formulation",
+            "nonlinear time simulation (Shen-Hedrick-Elkins saturation, Cooperrider's flange "
+            "spring; stability.nonlinear) against the eigenvalues (stability.eigen) of its "
+            "tangent at rest (stability.saturated_tangent)",
+            "bogie of Zhai's car under a laterally fixed body: |onset speed of the limit cycle "
+            "from a 0.01 mm disturbance / critical speed from the eigenvalues - 1|", 5e-2,
+            "5 %, the agreement asked of the two methods: a small disturbance grows exactly "
+            "where the least damped eigenvalue of the tangent crosses zero; what remains is the "
+            "bisection (1e-3) and the tangent's left-out spin-moment term (1e-4)",
+            _hunting(lambda: hunting.onset_case("bogie")), quick=False),
+        ValidationCase(
+            "car_hunting_onset_vs_eigenvalues", "formulation",
+            "as bogie_hunting_onset_vs_eigenvalues, the whole car (the 27-DOF Car3D with "
+            "wheelset yaws, stability.systems.whole_car)",
+            "Zhai's whole car on rigid track: |onset speed from a 0.01 mm disturbance of the "
+            "front wheelset / critical speed from the eigenvalues - 1|", 5e-2,
+            "5 %, as for the bogie; the two bogies' near-equal hunting modes beat "
+            "in the front wheelset's envelope, hence 16 s runs (an 8 s fit put the onset "
+            "+6.6e-3 off)",
+            _hunting(lambda: hunting.onset_case("car")), quick=False),
+        ValidationCase(
+            "car_hunting_condensation_vs_eigenvalues", "formulation",
+            "the condensation solver with creep (31-DOF car, its own creep law, "
+            "solvers/condensation/creep.py) against stability.whole_car's eigenvalues",
+            "Zhai's car on a 30 m bridge and the rigid track beyond, 10 s: the speed where the "
+            "growth rate of the front wheelset's lateral motion (at 0.97 and 1.03 v_c, "
+            "interpolated) is zero / the critical speed from the eigenvalues of the saturated "
+            "tangent - 1", 5e-2,
+            "5 %, as for the time simulation's onset; the two share only the parameters (the "
+            "car and the creep coefficients): measured 3.6e-3 (the condensation solver's "
+            "suspension and contact kinematics are its own)",
+            _hunting(lambda: hunting.bridge_solver_case("condensation")), quick=False),
+    ]
+
+
 def _cross_cases() -> list[ValidationCase]:
     from vbi_exudyn.validation import cross
 
@@ -988,6 +1057,7 @@ REGISTRY: list[ValidationCase] = [
 
 
     *_beam_frequency_cases(),
+    *_hunting_cases(),
     *_cross_cases(),
 ]
 
