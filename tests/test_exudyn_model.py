@@ -44,7 +44,8 @@ def test_records_are_frozen_and_complete(model):
         assert body.ltg.shape == (BODY_COORDINATES,) and body.tie_ltg.shape == (6,)
         assert body.r0.shape == (3,) and body.A0.shape == (3, 3)
     for ax in system.axles:
-        assert ax.lam_ltg.shape == (ax.n_c,) and ax.x_ltg.shape == (3 * ax.n_c,)
+        assert ax.lam_ltg.shape == (system.bridge.n_windows, ax.n_c)
+        assert ax.x_ltg.shape == (3 * ax.n_c,)
         assert system.bodies[ax.body].vehicle == ax.vehicle
     # every wheel (contact axle or moving-force axle) has one output column, in running order
     outs = sorted([a.out for a in system.axles] + [ld.out for ld in system.loads])

@@ -160,7 +160,7 @@ def _exudyn_static_gaps(sc):
     model = ExudynModel(sc, ExudynOptions(dt=1e-4), OutputRequest())
     model.relax()
     lam = np.asarray(model.system.mbs.systemData.GetAECoordinates())
-    normal = np.concatenate([lam[ax.lam_ltg][:2] for ax in model.system.axles])
+    normal = np.concatenate([ax.multipliers(lam)[:2] for ax in model.system.axles])
     return model.system.gaps.values(), normal
 
 

@@ -73,6 +73,17 @@ DEFAULT_BEAM_ELEMENTS_PER_SPAN = 80
 #: on the embankment (small first residuals: the main job stalled at 1e-7).  1e-6 keeps a
 #: factor of ~10 above the floor
 NEWTON_RELATIVE_TOLERANCE = 1e-6
+#: [-] elements per contact window (:func:`contact_windows`).  Exudyn's
+#: ``MarkerObjectODE2Coordinates`` gives its connector an n x n identity Jacobian at every
+#: evaluation (CMarkerObjectODE2Coordinates.cpp ``SetScalarMatrix``) and the connector
+#: multiplies its rows into it (n_c n^2), so a contact over all n bridge coordinates costs
+#: O(n^2) per Newton iteration: measured (a chain of 6-coordinate nodes, 4 three-row
+#: connectors, one run each) 8.6 ms per step at n = 486 and 59 ms at n = 966, against 0.2 ms
+#: with hosts over 9 nodes.  Every axle then has one connector per window (one active); an
+#: inactive connector still costs its marker and ~2-3 us per evaluation, so the windows may
+#: not be too many either: 4 axles on 80 / 160 elements were fastest at 4-8 elements per
+#: window, 40 axles on 560 elements at 8 (27.5 ms per step; 4: 67, 16: 33)
+CONTACT_WINDOW_ELEMENTS = 8
 #: [-] the same floor in Exudyn's static solver (tests: static deflection)
 STATIC_RELATIVE_TOLERANCE = 1e-7
 #: [Hz] eigenvalues at or below this are rigid-body (zero) modes of the eigen-solver's
@@ -146,6 +157,38 @@ def beam_mesh(bridge, elements_per_span: int) -> BeamMesh:
         chord = np.diff(s)
     return BeamMesh(node_s=s, node_xyz=xyz, node_angle=th, chord=chord,
                     support_nodes=tuple(supports), radius=R)
+
+
+@dataclass(frozen=True)
+class ContactWindows:
+    """Windows of consecutive elements over the beam chain: each hosts the contact rows of
+    the axles on it (exudyn_build: one connector per axle and window, the one under the
+    wheel active)."""
+
+    first_node: np.ndarray  #: (n_w,) first node of each window
+    element_window: np.ndarray  #: (n_elements,) the window that holds each element whole
+    elements: int  #: [-] elements per window (its nodes: elements + 1)
+
+    @property
+    def n_windows(self) -> int:
+        return len(self.first_node)
+
+    @property
+    def node_window(self) -> np.ndarray:
+        """(n_nodes,) one window of each node, holding it (a node two windows share belongs
+        to the first): where a nodal load is put."""
+        return np.append(self.element_window, self.element_window[-1])
+
+
+def contact_windows(n_elements: int, width: int = CONTACT_WINDOW_ELEMENTS) -> ContactWindows:
+    """Windows of ``width`` consecutive elements over a chain of ``n_elements``, the last
+    one moved back to end at the chain's end (it then overlaps its neighbour), so that every
+    element lies whole in the window ``element_window`` names."""
+    w = min(int(width), int(n_elements))
+    n_w = -(-int(n_elements) // w)
+    return ContactWindows(first_node=np.minimum(np.arange(n_w) * w, n_elements - w),
+                          element_window=np.minimum(np.arange(n_elements) // w, n_w - 1),
+                          elements=w)
 
 
 def support_axes(n_supports: int, k: int, sprung_piers: bool) -> tuple[int, ...]:
@@ -474,8 +517,8 @@ class BeamRows:
         return out.reshape(-1, self.n_coord)
 
 
-__all__ = ["BeamItems", "BeamMesh", "BeamRows", "DEFAULT_BEAM_ELEMENTS_PER_SPAN",
-           "NEWTON_RELATIVE_TOLERANCE", "STATIC_RELATIVE_TOLERANCE",
-           "ROTARY_INERTIA_FRACTION", "SHEAR_STIFFENING", "add_beam_bridge", "beam_frequencies",
-           "beam_mesh", "beam_rayleigh", "beam_section", "node_frames", "rotation_tangents",
-           "support_axes"]
+__all__ = ["CONTACT_WINDOW_ELEMENTS", "DEFAULT_BEAM_ELEMENTS_PER_SPAN",
+           "NEWTON_RELATIVE_TOLERANCE", "ROTARY_INERTIA_FRACTION", "SHEAR_STIFFENING",
+           "STATIC_RELATIVE_TOLERANCE", "BeamItems", "BeamMesh", "BeamRows", "ContactWindows",
+           "add_beam_bridge", "beam_frequencies", "beam_mesh", "beam_rayleigh", "beam_section",
+           "contact_windows", "node_frames", "rotation_tangents", "support_axes"]

@@ -34,6 +34,7 @@ from vbi_exudyn.solvers.exudyn_beam import (
     BeamRows,
     add_beam_bridge,
     beam_rayleigh,
+    contact_windows,
 )
 from vbi_exudyn.solvers.exudyn_parts import (
     TIE_AXES,
@@ -72,7 +73,9 @@ class BridgeItems:
     """The bridge in the Exudyn system: full FE (one node per FE node), modal (one node) or
     Exudyn's own beam elements (one rigid-body node per beam node, exudyn_beam.py)."""
 
-    host: int  #: ObjectGenericODE2 that hosts the contact marker and the moving-force loads
+    #: ObjectGenericODE2 that hosts the contact marker and the moving-force loads (beam: the
+    #: first of the contact windows' hosts)
+    host: int
     ltg: np.ndarray  #: (n_coord,) system ODE2 indices of the bridge coordinates
     phi: np.ndarray | None  #: (n_dof, n_coord) mass-normalised modes (modal), None (full FE)
     #: the beam bridge's items (None: the package's FE, full or modal)
@@ -83,10 +86,47 @@ class BridgeItems:
     #: None: zero, the FE and modal coordinates).  A MarkerObjectODE2Coordinates reads
     #: reference + displacement, so the contact rows' offsets carry X1 @ reference
     reference: np.ndarray | None = None
+    #: the beam bridge's contact windows (exudyn_beam.contact_windows): one matrix-free
+    #: ObjectGenericODE2 per window of consecutive nodes, which host the contact markers and
+    #: the moving-force loads; () = one window, ``host`` over all bridge coordinates
+    window_hosts: tuple[int, ...] = ()
+    #: (n_w,) first bridge coordinate of each window (None: one window from 0)
+    window_start: np.ndarray | None = None
+    #: [-] bridge coordinates per window (0: all of them, one window)
+    window_width: int = 0
+    #: (n_elements,) the window that holds each beam element whole (None: one window)
+    element_window: np.ndarray | None = None
+    #: (n_coord,) the window whose host carries each coordinate's moving-force load (a
+    #: coordinate of a node two windows share is loaded once); None: one window
+    coordinate_window: np.ndarray | None = None
 
     @property
     def modal(self) -> bool:
         return self.phi is not None
+
+    @property
+    def n_windows(self) -> int:
+        """[-] contact windows: hosts, and connectors per axle."""
+        return max(len(self.window_hosts), 1)
+
+    @property
+    def width(self) -> int:
+        """[-] coordinates of a window's contact rows (all bridge coordinates: one window)."""
+        return self.window_width or self.n_coord
+
+    def window_of(self, element: np.ndarray, current: np.ndarray) -> np.ndarray:
+        """(g,) window of each axle on ``element`` (g,) (-1 = off the deck: it keeps its
+        ``current`` window, (g,))."""
+        if self.element_window is None:
+            return np.zeros_like(current)
+        e = np.asarray(element)
+        return np.where(e >= 0, self.element_window[np.maximum(e, 0)], current)
+
+    def columns(self, window: np.ndarray) -> np.ndarray:
+        """(g, width) bridge coordinates of windows ``window`` (g,)."""
+        start = (np.zeros(len(window), dtype=int) if self.window_start is None
+                 else self.window_start[np.asarray(window)])
+        return start[:, None] + np.arange(self.width)[None, :]
 
     @property
     def n_coord(self) -> int:
@@ -127,8 +167,11 @@ class Axle:
     #: condensation model's prescribed load); 0 for a 3D wheelset, whose tangential row
     #: carries its lateral force
     lateral_load: float
-    connector: int  #: its ObjectConnectorCoordinateVector
-    lam_ltg: np.ndarray  #: (n_c,) system AE indices of the connector's multipliers
+    #: its ObjectConnectorCoordinateVector per bridge contact window (one active: the window
+    #: under the axle; fe and modal bridge: one)
+    connectors: tuple[int, ...]
+    window: int  #: the window active at t = 0
+    lam_ltg: np.ndarray  #: (n_windows, n_c) system AE indices of the connectors' multipliers
     x_ltg: np.ndarray  #: (3 n_c,) system ODE2 indices of the contact point nodes
     out: int  #: column of the contact-force output (running order)
     #: elastic contact: (row, column) of each gap coordinate's coefficient in the wheel-side
@@ -138,6 +181,11 @@ class Axle:
     @property
     def n_c(self) -> int:
         return len(self.dir_cols)
+
+    def multipliers(self, lam: np.ndarray) -> np.ndarray:
+        """(n_c,) [N] the contact multipliers in the system's AE coordinates ``lam``: the sum
+        over the windows' connectors (an inactive connector's multipliers are zero)."""
+        return np.asarray(lam)[self.lam_ltg].sum(axis=0)
 
     @property
     def layout(self) -> tuple:
@@ -295,7 +343,8 @@ class _AxleItems:
     wheel_radius: float
     mass: float
     lateral_load: float
-    connector: int
+    connectors: list
+    window: int
     point_nodes: list
     out: int
     gap_columns: list
@@ -331,11 +380,22 @@ class _Builder:
                                    elements_per_span=beam_elements_per_span, rayleigh=rayleigh)
             nodes = list(beam.nodes)
             self.n_coord = 6 * len(nodes)
-            host = mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=nodes,
-                                                      forceVector=[0.0] * self.n_coord))
-            marker = mbs.AddMarker(ii.MarkerObjectODE2Coordinates(objectNumber=host))
+            self.beam_rows = BeamRows(beam.mesh)
+            # the contact windows: one matrix-free host (and marker) per window of nodes, so
+            # that a contact's rows span the window under it, not all bridge coordinates
+            # (exudyn_beam.CONTACT_WINDOW_ELEMENTS has the measured cost)
+            self.windows = contact_windows(beam.mesh.n_elements)
+            k = self.windows.elements + 1  # nodes per window
+            self.window_hosts = [mbs.AddObject(ii.ObjectGenericODE2(
+                nodeNumbers=nodes[a:a + k], forceVector=[0.0] * (6 * k)))
+                for a in self.windows.first_node]
+            markers = [mbs.AddMarker(ii.MarkerObjectODE2Coordinates(objectNumber=h))
+                       for h in self.window_hosts]
+            host = self.window_hosts[0]
         else:
             nodes, host, marker = self._fe_bridge()
+        if beam is None:
+            self.windows, self.window_hosts, markers = None, [], [marker]
         #: elastic contact's gap coordinates and Hertz springs (None: rigid), exudyn_contact.py
         self.gaps = exudyn_contact.elastic_contact(scenario, mbs, ii)
         ground = mbs.AddNode(ii.NodePointGround())
@@ -349,7 +409,7 @@ class _Builder:
         self.n_out = 0
         for i, (spec, front) in enumerate(zip(scenario.train.vehicles,
                                               scenario.train.front_offsets, strict=True)):
-            self._vehicle(i, spec, vehicle_def(spec), scenario.front_start + front, marker)
+            self._vehicle(i, spec, vehicle_def(spec), scenario.front_start + front, markers)
         mbs.Assemble()
         sd = mbs.systemData
 
@@ -374,19 +434,26 @@ class _Builder:
                                                     scenario.hunting.conicity)
                                  if hunts else np.inf),
                 hunt_phase=float(phase) if hunts else 0.0, mass=a.mass,
-                lateral_load=a.lateral_load, connector=a.connector,
-                lam_ltg=np.asarray(sd.GetObjectLTGAE(a.connector), dtype=int),
+                lateral_load=a.lateral_load, connectors=tuple(a.connectors), window=a.window,
+                lam_ltg=np.array([sd.GetObjectLTGAE(c) for c in a.connectors], dtype=int),
                 x_ltg=ode2(a.point_nodes), out=a.out,
                 gap_columns=tuple((int(r), int(c)) for r, c in a.gap_columns)))
+        win = self.windows
         self.system = ExudynSystem(
             exu=exu, SC=SC, mbs=mbs, fe=fe, track=self.track,
-            rows=BeamRows(beam.mesh) if beam is not None else RailRows(fe, phi),
+            rows=self.beam_rows if beam is not None else RailRows(fe, phi),
             bridge=BridgeItems(host=host, ltg=ode2(nodes), phi=phi, beam=beam,
                                frequencies=frequencies,
                                reference=None if beam is None else np.asarray(
                                    sd.GetODE2Coordinates(
                                        configuration=exu.ConfigurationType.Reference))[
-                                   ode2(nodes)]),
+                                   ode2(nodes)],
+                               window_hosts=tuple(self.window_hosts),
+                               window_start=None if win is None else 6 * win.first_node,
+                               window_width=0 if win is None else 6 * (win.elements + 1),
+                               element_window=None if win is None else win.element_window,
+                               coordinate_window=None if win is None else np.repeat(
+                                   win.node_window, 6)),
             turntable_drive=drive, bodies=bodies, axles=tuple(axles), loads=tuple(self.loads),
             relaxation_dampers=tuple(self.relax), t_start=self.t_start, t_shift=relaxation_time,
             train_mass=sum(v.total_mass for v in scenario.train.vehicles), gaps=self.gaps)
@@ -430,6 +497,16 @@ class _Builder:
         host = mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=nodes, forceVector=[0.0] * fe.n_dof))
         return nodes, host, mbs.AddMarker(ii.MarkerObjectODE2Coordinates(objectNumber=host))
 
+    def _start_window(self, s: float) -> int:
+        """The contact window of an axle at arc ``s`` at t = 0 (before the deck: the first;
+        after it: the last; one window without the beam bridge's)."""
+        if self.windows is None:
+            return 0
+        e, _ = self.beam_rows.locate(np.array([s]))
+        if e[0] >= 0:
+            return int(self.windows.element_window[e[0]])
+        return 0 if s < self.beam_rows.mesh.node_s[0] else self.windows.n_windows - 1
+
     # -------------------------------------------------------------- turntable
     def _turntable(self) -> int:
         ii, mbs, tr = self.ii, self.mbs, self.track
@@ -447,7 +524,7 @@ class _Builder:
             offset=list(tr.turntable_origin + pos) + [0.0, yaw, 0.0]))
 
     # --------------------------------------------------------------- vehicles
-    def _vehicle(self, i: int, spec, vd, s_front: float, bridge_marker: int) -> None:
+    def _vehicle(self, i: int, spec, vd, s_front: float, bridge_markers: list[int]) -> None:
         exu, ii, mbs, tr, sc = self.exu, self.ii, self.mbs, self.track, self.sc
         track = sc.bridge.track
         la = vd.contacts[0].half_gauge if vd.contacts else 0.0
@@ -523,17 +600,19 @@ class _Builder:
             host = mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=host_list))
             mh = mbs.AddMarker(ii.MarkerObjectODE2Coordinates(objectNumber=host))
             n_c = len(pts)
-            conn = mbs.AddObject(ii.ObjectConnectorCoordinateVector(
-                markerNumbers=[mh, bridge_marker],
-                scalingMarker0=np.zeros((n_c, 3 * n_c + len(gap_cols))),
-                scalingMarker1=np.zeros((n_c, self.n_coord)), offset=[0.0] * n_c))
+            window = self._start_window(s_front + c.offset)
+            width = self.n_coord if self.windows is None else 6 * (self.windows.elements + 1)
+            conns = [mbs.AddObject(ii.ObjectConnectorCoordinateVector(
+                markerNumbers=[mh, bm], scalingMarker0=np.zeros((n_c, 3 * n_c + len(gap_cols))),
+                scalingMarker1=np.zeros((n_c, width)), offset=[0.0] * n_c,
+                activeConnector=w == window)) for w, bm in enumerate(bridge_markers)]
             self.axles.append(_AxleItems(
                 vehicle=i, body=body_index, offset=s_front + c.offset, kind=c.kind,
                 rails=[p[1] for p in pts], dirs=[p[2] for p in pts],
                 local_points=np.array([p[0] for p in pts], dtype=float),
                 x_ref=np.concatenate(x_ref), half_gauge=c.half_gauge, wheel_radius=c.wheel_radius,
                 mass=share, lateral_load=0.0 if c.kind == "3d" else share * (a_c * c_ - g_eff * s_),
-                connector=conn, point_nodes=pnodes,
+                connectors=conns, window=window, point_nodes=pnodes,
                 out=self.n_out, gap_columns=gap_cols))
             self.n_out += 1
 

@@ -25,7 +25,7 @@ from vbi_exudyn.assembly.contact import KIND_3D, rail_geometry
 from vbi_exudyn.assembly.profile_table import ProfileTable
 from vbi_exudyn.solvers import exudyn_contact
 from vbi_exudyn.solvers.base import TimeGrid
-from vbi_exudyn.solvers.exudyn_build import Axle, ExudynSystem
+from vbi_exudyn.solvers.exudyn_build import Axle, BridgeItems, ExudynSystem
 from vbi_exudyn.specs.excitation import (
     ALIGNMENT,
     ELEVATION,
@@ -85,7 +85,7 @@ class _AxleBatch:
     that the pre-step computes every axle's rows in one pass of numpy calls, and the row
     buffers the pre-step fills (and the recorder reads for the residual)."""
 
-    def __init__(self, axles: list[Axle], n_coord: int) -> None:
+    def __init__(self, axles: list[Axle], bridge: BridgeItems) -> None:
         a0 = axles[0]
         self.axles = axles
         self.out = np.array([ax.out for ax in axles], dtype=int)  #: columns of the force output
@@ -102,7 +102,11 @@ class _AxleBatch:
         self.hunt_phase = np.array([ax.hunt_phase for ax in axles])  #: [rad]
         self.half_gauge = np.array([ax.half_gauge for ax in axles])  #: [m]
         self.hunts = np.flatnonzero(np.isfinite(self.hunt_wavelength))
-        self.X1 = np.zeros((len(axles), self.n_c, n_coord))  #: rows on the bridge coordinates
+        #: the contact window of each axle (its active connector), and that window's bridge
+        #: coordinates (g, width), which the rows X1 act on
+        self.window = np.array([ax.window for ax in axles], dtype=int)
+        self.cols = bridge.columns(self.window)
+        self.X1 = np.zeros((len(axles), self.n_c, bridge.width))  #: rows on the window
         self.off = np.zeros((len(axles), self.n_c))  #: [m] constraint offsets
         self.D = np.zeros((len(axles), self.n_c, 3))  #: wheel-side directions
         self.element = np.full(len(axles), -1)  #: element under each axle, -1 = off the deck
@@ -110,10 +114,12 @@ class _AxleBatch:
         self.X0 = np.zeros((len(axles), self.n_c, 3 * self.n_c))
         self.x0_rows, self.x0_cols = np.repeat(np.arange(self.n_c), 3), np.arange(3 * self.n_c)
         self.x0_set = False  # straight track: X0 is constant, written once
-        self.connectors = [ax.connector for ax in axles]
+        #: every axle's connector per window, and its active one (the window under it)
+        self.window_connectors = [ax.connectors for ax in axles]
+        self.connectors = [ax.connectors[ax.window] for ax in axles]
         #: the rail profiles under the batch's axles on the run's time grid (set by the writer)
         self.profile_table: ProfileTable | None = None
-        self.lam_ltg = np.stack([ax.lam_ltg for ax in axles])
+        self.lam_ltg = np.stack([ax.lam_ltg for ax in axles])  #: (g, n_windows, n_c)
         self.x_ltg = np.stack([ax.x_ltg for ax in axles])
         self.x_ref = np.stack([ax.x_ref for ax in axles]).reshape(len(axles), self.n_c, 3)
         #: the rows of grid steps j0 <= j < j1 (set by the pre-step), or None
@@ -172,7 +178,7 @@ class RowWriter:
         layouts: dict[tuple, list[int]] = {}
         for k, ax in enumerate(system.axles):
             layouts.setdefault(ax.layout, []).append(k)
-        self.batches = [_AxleBatch([system.axles[k] for k in group], system.bridge.n_coord)
+        self.batches = [_AxleBatch([system.axles[k] for k in group], system.bridge)
                         for group in layouts.values()]
         for b in self.batches:  # elastic contact: the rows' gap columns (exudyn_contact.py)
             exudyn_contact.widen_rows(b)
@@ -308,6 +314,7 @@ class RowWriter:
                 b.D[:], b.off[:] = chunk.D[k], chunk.off[k]
                 e = chunk.element[k]
                 local, X1 = (None, chunk.X1[k]) if self.modal else (chunk.local[k], None)
+            moved = self._switch_windows(b, e)
             write_x0 = tr.curved or not b.x0_set
             if write_x0:
                 b.X0[:, b.x0_rows, b.x0_cols] = b.D.reshape(len(e), -1)
@@ -324,16 +331,16 @@ class RowWriter:
                     else:
                         for i in np.flatnonzero(on):
                             idx, r = rows.to_reduced(e[i], local[i])
-                            b.X1[i][:, idx] = r
+                            b.X1[i][:, idx - b.cols[i, 0]] = r
             for i, conn in enumerate(b.connectors):
-                if write_x0:
+                if write_x0 or moved[i]:
                     set_parameter(conn, "scalingMarker0", b.X0[i])
                 if write_x1[i]:
                     set_parameter(conn, "scalingMarker1", b.X1[i])
                 # the bridge marker reads reference + displacement: X1 @ reference moves into
                 # the offset (the rows act on the displacement, as the recorder reads them)
                 set_parameter(conn, "offset", b.off[i] if self.reference is None
-                              else b.off[i] + b.X1[i] @ self.reference)
+                              else b.off[i] + b.X1[i] @ self.reference[b.cols[i]])
             b.element[:] = e
         system = self.system
         if self.loads:
@@ -354,8 +361,33 @@ class RowWriter:
                             f[idx] -= lateral * row
             if self.modal:
                 f = system.bridge.phi.T @ f
-            set_parameter(system.bridge.host, "forceVector", f)
+            bridge = system.bridge
+            if bridge.coordinate_window is None:
+                set_parameter(bridge.host, "forceVector", f)
+            else:  # contact windows: each coordinate's load on one window's host
+                cols = bridge.columns(np.arange(bridge.n_windows))
+                for w, host in enumerate(bridge.window_hosts):
+                    set_parameter(host, "forceVector",
+                                  np.where(bridge.coordinate_window[cols[w]] == w, f[cols[w]], 0.0))
         set_parameter(system.turntable_drive, "offset", system.turntable_offset(t))
+
+    def _switch_windows(self, b: _AxleBatch, e: np.ndarray) -> np.ndarray:
+        """Make the connector of the window under each axle on element ``e`` (g,) its active
+        one (off the deck an axle keeps its window); a switch signals a Jacobian refresh (the
+        algebraic equations changed: the old connector's multipliers now solve lambda = 0).
+        Returns (g,) True where an axle changed window (its rows are then all rewritten)."""
+        window = self.system.bridge.window_of(e, b.window)
+        moved = window != b.window
+        if moved.any():
+            set_parameter = self.mbs.SetObjectParameter
+            for i in np.flatnonzero(moved):
+                set_parameter(b.connectors[i], "activeConnector", False)
+                b.connectors[i] = b.window_connectors[i][window[i]]
+                set_parameter(b.connectors[i], "activeConnector", True)
+            b.window = window
+            b.cols = self.system.bridge.columns(window)
+            self.mbs.solverSignalJacobianUpdate = True
+        return moved
 
     def pre_step_function(self, phase: Phase):
         """Exudyn's pre-step user function for ``phase``: the rows for the END of the step
