@@ -84,6 +84,17 @@ NEWTON_RELATIVE_TOLERANCE = 1e-6
 #: not be too many either: 4 axles on 80 / 160 elements were fastest at 4-8 elements per
 #: window, 40 axles on 560 elements at 8 (27.5 ms per step; 4: 67, 16: 33)
 CONTACT_WINDOW_ELEMENTS = 8
+#: [-] Exudyn's absolute Newton tolerance with the beam bridge in units of its round-off floor
+#: eps k G A sqrt(n_nodes) (:func:`newton_absolute_tolerance`).  The floor is the shear
+#: strain's round-off (eps, from the nodes' rotation matrices) times the stiffened shear
+#: stiffness k G A, summed over the nodes: measured on the main job (k G A = 9.1e14 N,
+#: eps k G A = 0.20 N) 0.2-0.35 at 80 elements (sqrt(81) eps k G A = 1.8 N) and 0.3-0.5 at 160
+#: (2.6 N).  The relative goal alone sat on it: at 160 elements 1.1-1.8e-6 of a step's first
+#: residual (2.6e5) against the goal of 1e-6, 25 iterations and a halved step (8269 iterations
+#: and 125 rejected steps in 100 steps); at 80 up to 1.1e-6, so single steps failed and were
+#: halved at random (one in the main job's last millisecond kicked the contact forces by
+#: 0.4 kN).  At one floor unit a residual of a few N is ~5e-5 of a wheel load
+NEWTON_ROUNDOFF_UNITS = 1.0
 #: [-] the same floor in Exudyn's static solver (tests: static deflection)
 STATIC_RELATIVE_TOLERANCE = 1e-7
 #: [Hz] eigenvalues at or below this are rigid-body (zero) modes of the eigen-solver's
@@ -180,6 +191,15 @@ class ContactWindows:
         return np.append(self.element_window, self.element_window[-1])
 
 
+def newton_absolute_tolerance(section, n_nodes: int,
+                              shear_stiffening: float = SHEAR_STIFFENING) -> float:
+    """[N] the absolute Newton tolerance of a beam bridge of ``n_nodes`` nodes and
+    ``section``: ``NEWTON_ROUNDOFF_UNITS`` x eps k G A sqrt(n_nodes), its measured round-off
+    floor's scale (``NEWTON_ROUNDOFF_UNITS``)."""
+    kGA = shear_stiffening * section.shear_modulus * section.A
+    return NEWTON_ROUNDOFF_UNITS * float(np.finfo(float).eps) * kGA * math.sqrt(n_nodes)
+
+
 def contact_windows(n_elements: int, width: int = CONTACT_WINDOW_ELEMENTS) -> ContactWindows:
     """Windows of ``width`` consecutive elements over a chain of ``n_elements``, the last
     one moved back to end at the chain's end (it then overlaps its neighbour), so that every
@@ -254,8 +274,9 @@ class BeamItems:
     elements: tuple[int, ...]  #: ObjectBeamGeometricallyExact per element
     supports: tuple[int, ...]  #: ObjectJointGeneric per support
     springs: tuple[int, ...]  #: pier spring-dampers
-    mass_dampers: tuple[int, ...]  #: lumped alpha M dampers (empty when alpha = 0)
-    stiffness_dampers: tuple[int, ...]  #: beta K_e dampers per element (empty when beta = 0)
+    #: per element, ObjectGenericODE2 of damping beta K_e + alpha M_e (lumped); empty when
+    #: alpha = beta = 0
+    dampers: tuple[int, ...]
     rayleigh: tuple[float, float]  #: (alpha [1/s], beta [s]) of the spec's damping
 
 
@@ -276,14 +297,17 @@ def add_beam_bridge(mbs, exu, ii, bridge, *, elements_per_span: int,
     elements = tuple(mbs.AddObject(ii.ObjectBeamGeometricallyExact(
         nodeNumbers=[nodes[e], nodes[e + 1]], length=float(mesh.chord[e]), sectionData=bs))
         for e in range(mesh.n_elements))
-    stiffness_dampers = []
-    if beta:  # beta K_e of Exudyn's own element stiffness, one ObjectGenericODE2 per element
+    dampers = []
+    if alpha or beta:  # C_e = beta K_e + alpha M_e (lumped), one ObjectGenericODE2 per element
+        lumped = lumped_mass_damping(mesh, sec)
         for e in range(mesh.n_elements):
-            Ke = element_stiffness(exu, ii, mesh, e, bs)
+            De = alpha * lumped[e]
+            if beta:
+                De = De + beta * element_stiffness(exu, ii, mesh, e, bs)
             zero = _container(exu, np.zeros((12, 12)))
-            stiffness_dampers.append(mbs.AddObject(ii.ObjectGenericODE2(
+            dampers.append(mbs.AddObject(ii.ObjectGenericODE2(
                 nodeNumbers=[nodes[e], nodes[e + 1]], massMatrix=zero, stiffnessMatrix=zero,
-                dampingMatrix=_container(exu, beta * Ke))))
+                dampingMatrix=_container(exu, De))))
     ground = mbs.AddObject(ii.ObjectGround())
     kp = bridge.supports.pier_horizontal_stiffness
     n_sup = len(mesh.support_nodes)
@@ -300,25 +324,8 @@ def add_beam_bridge(mbs, exu, ii, bridge, *, elements_per_span: int,
             springs.append(mbs.AddObject(ii.ObjectConnectorRigidBodySpringDamper(
                 markerNumbers=[mg, mn], stiffness=np.diag([kp, 0.0, kp, 0.0, 0.0, 0.0]),
                 damping=beta * np.diag([kp, 0.0, kp, 0.0, 0.0, 0.0]))))
-    dampers = []
-    if alpha:
-        rho = sec.mass_per_length / sec.A
-        share = np.zeros(mesh.n_nodes)  # [m] each node's half of its elements
-        share[:-1] += 0.5 * mesh.chord
-        share[1:] += 0.5 * mesh.chord
-        per_length = np.array([sec.mass_per_length] * 3 + [
-            sec.polar_mass, ROTARY_INERTIA_FRACTION * rho * sec.Iy,
-            ROTARY_INERTIA_FRACTION * rho * sec.Iz])
-        for n in range(mesh.n_nodes):
-            mg = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=ground, localHT=exu.HT(
-                rotation=A[n], translation=mesh.node_xyz[n])))
-            mn = mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=nodes[n]))
-            dampers.append(mbs.AddObject(ii.ObjectConnectorRigidBodySpringDamper(
-                markerNumbers=[mg, mn], stiffness=np.zeros((6, 6)),
-                damping=np.diag(alpha * share[n] * per_length))))
     return BeamItems(mesh=mesh, nodes=nodes, elements=elements, supports=tuple(supports),
-                     springs=tuple(springs), mass_dampers=tuple(dampers),
-                     stiffness_dampers=tuple(stiffness_dampers),
+                     springs=tuple(springs), dampers=tuple(dampers),
                      rayleigh=(float(alpha), float(beta)))
 
 
@@ -326,6 +333,27 @@ def _container(exu, A: np.ndarray):
     mc = exu.MatrixContainer()
     mc.SetWithDenseMatrix(np.asarray(A, dtype=float), useDenseMatrix=False)
     return mc
+
+
+def lumped_mass_damping(mesh: BeamMesh, section) -> np.ndarray:
+    """(n_elements, 12, 12) each element's lumped mass over its two nodes' coordinates (half
+    its length's m and section inertia diag(polar mass, f rho Iy, f rho Iz) at each node): the
+    translations m I, the rotations ``G^T A J A^T G`` (J in the node frame A, G the Tait-Bryan
+    tangent map: what a rotational damper of J in the node frame exerts on the angle rates,
+    linearised at rest)."""
+    rho = section.mass_per_length / section.A
+    J = np.diag([section.polar_mass, ROTARY_INERTIA_FRACTION * rho * section.Iy,
+                 ROTARY_INERTIA_FRACTION * rho * section.Iz])
+    A = node_frames(mesh.node_angle)
+    G = rotation_tangents(node_angles(mesh.node_angle))
+    per_node = np.zeros((mesh.n_nodes, 6, 6))  # per unit length
+    per_node[:, :3, :3] = section.mass_per_length * np.eye(3)
+    per_node[:, 3:, 3:] = np.einsum("nji,njk,kl,nml,nmp->nip", G, A, J, A, G)
+    out = np.zeros((mesh.n_elements, 12, 12))
+    half = 0.5 * mesh.chord[:, None, None]
+    out[:, :6, :6] = half * per_node[:-1]
+    out[:, 6:, 6:] = half * per_node[1:]
+    return out
 
 
 def element_stiffness(exu, ii, mesh: BeamMesh, e: int, section) -> np.ndarray:
@@ -518,7 +546,8 @@ class BeamRows:
 
 
 __all__ = ["CONTACT_WINDOW_ELEMENTS", "DEFAULT_BEAM_ELEMENTS_PER_SPAN",
-           "NEWTON_RELATIVE_TOLERANCE", "ROTARY_INERTIA_FRACTION", "SHEAR_STIFFENING",
-           "STATIC_RELATIVE_TOLERANCE", "BeamItems", "BeamMesh", "BeamRows", "ContactWindows",
-           "add_beam_bridge", "beam_frequencies", "beam_mesh", "beam_rayleigh", "beam_section",
-           "contact_windows", "node_frames", "rotation_tangents", "support_axes"]
+           "NEWTON_RELATIVE_TOLERANCE", "NEWTON_ROUNDOFF_UNITS", "ROTARY_INERTIA_FRACTION",
+           "SHEAR_STIFFENING", "STATIC_RELATIVE_TOLERANCE", "BeamItems", "BeamMesh", "BeamRows",
+           "ContactWindows", "add_beam_bridge", "beam_frequencies", "beam_mesh", "beam_rayleigh",
+           "beam_section", "contact_windows", "newton_absolute_tolerance", "node_frames",
+           "rotation_tangents", "support_axes"]

@@ -59,7 +59,7 @@ import numpy as np
 
 from vbi_exudyn.results import Result, RunStats
 from vbi_exudyn.solvers.base import Solver, SolverOptions, TimeGrid, register_solver
-from vbi_exudyn.solvers.exudyn_beam import DEFAULT_BEAM_ELEMENTS_PER_SPAN
+from vbi_exudyn.solvers.exudyn_beam import DEFAULT_BEAM_ELEMENTS_PER_SPAN, newton_absolute_tolerance
 from vbi_exudyn.solvers.exudyn_beam import NEWTON_RELATIVE_TOLERANCE as BEAM_NEWTON_RELATIVE_TOLERANCE
 from vbi_exudyn.solvers.exudyn_build import build_system
 from vbi_exudyn.solvers.exudyn_parts import KIND_DOFS, ep_from_matrix, ep_G, ep_matrix
@@ -242,6 +242,9 @@ class ExudynModel:
         nw.relativeTolerance = (NEWTON_RELATIVE_TOLERANCE if self.system.bridge.beam is None
                                 else BEAM_NEWTON_RELATIVE_TOLERANCE)
         nw.absoluteTolerance = NEWTON_ABSOLUTE_FRACTION * STANDARD_GRAVITY * self.system.train_mass
+        if self.system.bridge.beam is not None:  # its round-off floor (exudyn_beam)
+            nw.absoluteTolerance = max(nw.absoluteTolerance, newton_absolute_tolerance(
+                self.sc.bridge.section, len(self.system.bridge.beam.nodes)))
         ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
         ss.solution.file.write = False
         ss.solution.sensors.writePeriod = dt
