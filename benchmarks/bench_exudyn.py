@@ -45,6 +45,8 @@ Usage::
     python benchmarks/bench_exudyn.py --only condensation "exudyn fe"
     python benchmarks/bench_exudyn.py --smooth   # without the excited rows
     python benchmarks/bench_exudyn.py --cases b --only condensation "exudyn modal" "exudyn beam"
+    python benchmarks/bench_exudyn.py --smooth --train-duration 0.02 --only condensation \
+        "exudyn fe" "exudyn modal" "exudyn beam"   # the beam beside fe and modal, both cases
 """
 
 from __future__ import annotations
@@ -104,7 +106,7 @@ def _options(label: str):
     return "exudyn", ExudynOptions(dt=DT, **EXUDYN_OPTIONS[label])
 
 
-def _cases(quick: bool):
+def _cases(quick: bool, train_duration: float | None = None):
     from vbi_exudyn import kmh
 
     v = kmh(SPEED_KMH)
@@ -114,6 +116,8 @@ def _cases(quick: bool):
     if quick:
         main = replace(main, duration=QUICK_MAIN)
         train = replace(train, duration=QUICK_TRAIN)
+    if train_duration is not None:
+        train = replace(train, duration=train_duration)
     return [("(a) main job", main, TARGET_MAIN), ("(b) 10 cars, 7 spans", train, TARGET_TRAIN)]
 
 
@@ -150,6 +154,9 @@ def main() -> None:
     ap.add_argument("--smooth", action="store_true", help="smooth rows only (no excited rows)")
     ap.add_argument("--cases", nargs="+", choices=("a", "b"), default=("a", "b"),
                     help="cases to run: (a) the main job, (b) ten cars (default both)")
+    ap.add_argument("--train-duration", type=float, default=None,
+                    help="[s] case (b)'s window instead of TRAIN_DURATION (or --quick's): the "
+                         "full-FE and beam bridges take minutes per 0.1 s there")
     args = ap.parse_args()
     pin_threads(1)  # before numpy is imported
     from dataclasses import replace
@@ -160,7 +167,7 @@ def main() -> None:
     kinds = ("smooth",) if args.smooth else ("smooth", "excited")
     print(f"vbi_exudyn from {Path(vbi_exudyn.__file__).parent}, dt = {DT:g} s, "
           f"{SPEED_KMH:g} km/h, {os.cpu_count()} CPUs")
-    for k, (title, sc, target) in enumerate(_cases(args.quick)):
+    for k, (title, sc, target) in enumerate(_cases(args.quick, args.train_duration)):
         if "ab"[k] not in args.cases:
             continue
         labels = args.only or (FORMULATIONS if k == 0 else TRAIN_DEFAULT)

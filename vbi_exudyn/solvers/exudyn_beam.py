@@ -85,16 +85,18 @@ NEWTON_RELATIVE_TOLERANCE = 1e-6
 #: window, 40 axles on 560 elements at 8 (27.5 ms per step; 4: 67, 16: 33)
 CONTACT_WINDOW_ELEMENTS = 8
 #: [-] Exudyn's absolute Newton tolerance with the beam bridge in units of its round-off floor
-#: eps k G A sqrt(n_nodes) (:func:`newton_absolute_tolerance`).  The floor is the shear
-#: strain's round-off (eps, from the nodes' rotation matrices) times the stiffened shear
-#: stiffness k G A, summed over the nodes: measured on the main job (k G A = 9.1e14 N,
-#: eps k G A = 0.20 N) 0.2-0.35 at 80 elements (sqrt(81) eps k G A = 1.8 N) and 0.3-0.5 at 160
-#: (2.6 N).  The relative goal alone sat on it: at 160 elements 1.1-1.8e-6 of a step's first
-#: residual (2.6e5) against the goal of 1e-6, 25 iterations and a halved step (8269 iterations
-#: and 125 rejected steps in 100 steps); at 80 up to 1.1e-6, so single steps failed and were
-#: halved at random (one in the main job's last millisecond kicked the contact forces by
-#: 0.4 kN).  At one floor unit a residual of a few N is ~5e-5 of a wheel load
-NEWTON_ROUNDOFF_UNITS = 1.0
+#: (:func:`newton_absolute_tolerance`).  The floor is the shear strain's round-off times the
+#: stiffened shear stiffness k G A: eps from the nodes' rotations, and eps |r_perp| / L from
+#: the absolute node positions across the deck axis (the chord's sagitta on a curve), summed
+#: over the nodes; scale eps k G A sqrt(sum_n (1 + (r_perp,n / L)^2)).  Measured floors (their
+#: scale): main job (k G A = 9.1e14 N, eps k G A = 0.20 N) 0.2-0.35 at 80 elements per span
+#: (scale 1.8 N), 0.3-0.5 at 160 (2.6 N); seven spans R = 5000 m, 80 elements (sagitta up to
+#: 4.4 m) 23-35 (27 N).  The relative goal alone sat on it: at 160 elements 1.1-1.8e-6 of a
+#: step's first residual (2.6e5) against 1e-6, 25 iterations and a halved step (8269 iterations
+#: and 125 rejected steps in 100 steps); at 80 up to 1.1e-6 (single steps halved at random:
+#: one in the main job's last millisecond kicked the contact forces by 0.4 kN); seven spans
+#: 3.5e-5 (the crossing's first step failed).  Two units: tens of N on ~1e6 N of axle loads
+NEWTON_ROUNDOFF_UNITS = 2.0
 #: [-] the same floor in Exudyn's static solver (tests: static deflection)
 STATIC_RELATIVE_TOLERANCE = 1e-7
 #: [Hz] eigenvalues at or below this are rigid-body (zero) modes of the eigen-solver's
@@ -191,13 +193,18 @@ class ContactWindows:
         return np.append(self.element_window, self.element_window[-1])
 
 
-def newton_absolute_tolerance(section, n_nodes: int,
+def newton_absolute_tolerance(mesh: BeamMesh, section,
                               shear_stiffening: float = SHEAR_STIFFENING) -> float:
-    """[N] the absolute Newton tolerance of a beam bridge of ``n_nodes`` nodes and
-    ``section``: ``NEWTON_ROUNDOFF_UNITS`` x eps k G A sqrt(n_nodes), its measured round-off
-    floor's scale (``NEWTON_ROUNDOFF_UNITS``)."""
+    """[N] the absolute Newton tolerance of the beam bridge on ``mesh`` with ``section``:
+    ``NEWTON_ROUNDOFF_UNITS`` x its round-off floor's scale eps k G A sqrt(sum_n (1 +
+    (r_perp,n / L)^2)), r_perp,n the node's reference position across its own tangent, L the
+    shortest element (``NEWTON_ROUNDOFF_UNITS`` has the measurements)."""
     kGA = shear_stiffening * section.shear_modulus * section.A
-    return NEWTON_ROUNDOFF_UNITS * float(np.finfo(float).eps) * kGA * math.sqrt(n_nodes)
+    t = mesh.frames(mesh.node_s)[:, :, 0]  # (n, 3) tangents
+    r = mesh.node_xyz
+    perp = np.linalg.norm(r - np.sum(r * t, axis=1)[:, None] * t, axis=1)
+    scale = math.sqrt(float(np.sum(1.0 + (perp / mesh.chord.min()) ** 2)))
+    return NEWTON_ROUNDOFF_UNITS * float(np.finfo(float).eps) * kGA * scale
 
 
 def contact_windows(n_elements: int, width: int = CONTACT_WINDOW_ELEMENTS) -> ContactWindows:

@@ -244,7 +244,7 @@ class ExudynModel:
         nw.absoluteTolerance = NEWTON_ABSOLUTE_FRACTION * STANDARD_GRAVITY * self.system.train_mass
         if self.system.bridge.beam is not None:  # its round-off floor (exudyn_beam)
             nw.absoluteTolerance = max(nw.absoluteTolerance, newton_absolute_tolerance(
-                self.sc.bridge.section, len(self.system.bridge.beam.nodes)))
+                self.system.bridge.beam.mesh, self.sc.bridge.section))
         ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
         ss.solution.file.write = False
         ss.solution.sensors.writePeriod = dt
