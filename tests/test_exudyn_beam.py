@@ -267,3 +267,54 @@ def test_curved_beam_bridge_holds_the_contacts():
     assert np.max(r.constraint_residual) < CONSTRAINT_RESIDUAL_TOLERANCE
     static = r.static_contact_forces[:, :2]
     assert np.max(np.abs(r.contact_forces[-1, :, :2] - static)) < 0.5 * np.max(static)
+
+
+@pytest.mark.parametrize("n_elements", [1, 7, 8, 9, 80, 81, 560])
+def test_contact_windows_hold_every_element_whole(n_elements):
+    """Every element lies whole in the window that names it, every node in its window, the
+    windows cover the chain with CONTACT_WINDOW_ELEMENTS elements each (fewer if the chain is
+    shorter)."""
+    w = eb.contact_windows(n_elements)
+    e = np.arange(n_elements)
+    first = w.first_node[w.element_window]
+    assert w.elements == min(eb.CONTACT_WINDOW_ELEMENTS, n_elements)
+    assert np.all(first <= e) and np.all(e + 1 <= first + w.elements)
+    nodes = np.arange(n_elements + 1)
+    first = w.first_node[w.node_window]
+    assert np.all(first <= nodes) and np.all(nodes <= first + w.elements)
+    assert w.first_node[0] == 0 and w.first_node[-1] + w.elements == n_elements
+
+
+#: [s] window of the contact-window check: the front axle crosses from the first window of 8
+#: elements (3 m at 80 elements per span) into the second (36 ms at 300 km/h)
+WINDOW_SWITCH_DURATION = 0.045
+#: [s], [s] its step and pre-run (both runs alike: what is compared is the layout)
+WINDOW_SWITCH_DT, WINDOW_SWITCH_RELAXATION = 2e-4, 1.0
+#: [-] contact forces, deck and car body with and without the windows, relative to their
+#: peaks: the same equations, solved to the Newton floor (NEWTON_ROUNDOFF_UNITS); measured
+#: here 2.2e-5 on the contact forces; on the whole main job (dt 1e-4) 1.2e-5 until a step
+#: whose Newton failed the relative goal alone (before the absolute tolerance) was halved
+WINDOW_TOLERANCE = 1e-3
+
+
+def test_contact_windows_reproduce_one_window_over_the_whole_deck(monkeypatch):
+    """The main job's first 45 ms (the front axle switches window at 36 ms; 2e-4 s steps, a
+    1 s pre-run) with the default
+    windows and with one window over the whole deck (the layout before the windows):
+    contact forces, deck and car body agree to the Newton floor."""
+    import models.main_job as mj
+    from vbi_exudyn.solvers import exudyn_build
+
+    sc = dataclasses.replace(mj.SCENARIO, duration=WINDOW_SWITCH_DURATION)
+    opt = ExudynOptions(bridge="beam", dt=WINDOW_SWITCH_DT,
+                        relaxation_time=WINDOW_SWITCH_RELAXATION)
+    windowed = solve(sc, "exudyn", options=opt)
+    monkeypatch.setattr(exudyn_build, "contact_windows",
+                        lambda n: eb.contact_windows(n, width=n))
+    whole = solve(sc, "exudyn", options=opt)
+    peak = np.max(np.abs(whole.contact_forces))
+    assert np.max(np.abs(windowed.contact_forces - whole.contact_forces)) < WINDOW_TOLERANCE * peak
+    pairs = [(windowed.bridge[q], whole.bridge[q]) for q in ("vertical", "torsion")]
+    pairs.append((windowed.carbody_acceleration, whole.carbody_acceleration))
+    for a, b in pairs:
+        assert np.max(np.abs(a - b)) < WINDOW_TOLERANCE * np.max(np.abs(b))

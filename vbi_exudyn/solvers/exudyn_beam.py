@@ -21,14 +21,20 @@ Choices, measured (docs/exudyn_formulation.md):
   elements per span and no locking shows (it would raise the frequencies with mesh refinement).
 * The Euler-Bernoulli FE has no rotary inertia of bending; the element needs some (its mass
   matrix is singular without): ``ROTARY_INERTIA_FRACTION`` of rho I.
-* Damping: beta K as one ``ObjectGenericODE2`` per element whose damping matrix is beta times
-  Exudyn's own tangent stiffness of that element at rest (``element_stiffness``; the
+* Damping: one ``ObjectGenericODE2`` per element with damping matrix beta K_e + alpha M_e:
+  K_e Exudyn's own tangent stiffness of that element at rest (``element_stiffness``; the
   ``BeamSection.dampingMatrix`` is not used by this element in exudyn 1.13.6: measured, the
-  modal damping of the linearised system was the alpha part alone), beta k_p on the pier
-  springs; alpha M as a lumped mass-proportional damper per node (alpha x the node's share of
-  m and of the section's inertia, against the ground, in the node frame): Exudyn has no
-  consistent mass-proportional damping for its beams.  For a mode well resolved by the mesh
-  the lumped and consistent mass give the same modal mass to O(h^2).
+  modal damping of the linearised system was the alpha part alone), M_e lumped (each node
+  half the element's m and section inertia, the rotations through the Tait-Bryan tangent map:
+  ``lumped_mass_damping``; Exudyn has no consistent mass-proportional damping for its beams;
+  for a mode well resolved by the mesh the lumped and consistent mass give the same modal mass
+  to O(h^2)); beta k_p on the pier springs.
+* Contact windows: a connector's ``MarkerObjectODE2Coordinates`` costs O(n^2) per evaluation
+  in the n coordinates of its host, so the contact rows act on windows of
+  ``CONTACT_WINDOW_ELEMENTS`` elements (``contact_windows``; exudyn_build gives every axle one
+  connector per window, the one under the wheel active).
+* Newton: relative tolerance ``NEWTON_RELATIVE_TOLERANCE`` and an absolute one at the
+  residual's round-off floor (``newton_absolute_tolerance``).
 
 The wheel-rail coupling reads the element's own kinematics.  Exudyn's 2-node element
 interpolates position and rotation together on SE(3) (a screw between the nodes' frames), so a
@@ -556,5 +562,5 @@ __all__ = ["CONTACT_WINDOW_ELEMENTS", "DEFAULT_BEAM_ELEMENTS_PER_SPAN",
            "NEWTON_RELATIVE_TOLERANCE", "NEWTON_ROUNDOFF_UNITS", "ROTARY_INERTIA_FRACTION",
            "SHEAR_STIFFENING", "STATIC_RELATIVE_TOLERANCE", "BeamItems", "BeamMesh", "BeamRows",
            "ContactWindows", "add_beam_bridge", "beam_frequencies", "beam_mesh", "beam_rayleigh",
-           "beam_section", "contact_windows", "newton_absolute_tolerance", "node_frames",
-           "rotation_tangents", "support_axes"]
+           "beam_section", "contact_windows", "lumped_mass_damping", "newton_absolute_tolerance",
+           "node_frames", "rotation_tangents", "support_axes"]
