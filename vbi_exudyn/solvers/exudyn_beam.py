@@ -88,7 +88,8 @@ NEWTON_RELATIVE_TOLERANCE = 1e-6
 #: with hosts over 9 nodes.  Every axle then has one connector per window (one active); an
 #: inactive connector still costs its marker and ~2-3 us per evaluation, so the windows may
 #: not be too many either: 4 axles on 80 / 160 elements were fastest at 4-8 elements per
-#: window, 40 axles on 560 elements at 8 (27.5 ms per step; 4: 67, 16: 33)
+#: window, 40 axles on 560 elements at 8 (27.5 ms per step; 4: 67, 16: 33); the ten-car
+#: beam model itself (0.005 s, CPU) 7.1 / 10.0 / 9.6 steps/s at 4 / 8 / 16
 CONTACT_WINDOW_ELEMENTS = 8
 #: [-] Exudyn's absolute Newton tolerance with the beam bridge in units of its round-off floor
 #: (:func:`newton_absolute_tolerance`).  The floor is the shear strain's round-off times the
