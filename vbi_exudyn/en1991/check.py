@@ -37,6 +37,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
 
 from vbi_exudyn.en1991 import clauses
 from vbi_exudyn.post import eurocode
@@ -63,6 +64,12 @@ REFINE_MIN_HEIGHT = 0.25
 #: content at f_max (0.5 % at N = 32).  Measured against the FE path at 0.2 ms over the
 #: benchmark's 23 governing cases (docs/en1991_check.md): 16 keeps every peak within 2e-3
 SAMPLES_PER_PERIOD = 16
+#: [-] a sampled peak (``sampled_peaks``: the vertex of the parabola through the largest sample
+#: y1 and its neighbours y0, y2 in [0, y1]) exceeds y1 by (y0 - y2)^2 / (8 (2 y1 - y0 - y2))
+#: <= max(y1 - y0, y1 - y2) / 8 <= y1 / 8: at most 9/8 of the largest sample
+VERTEX_BOUND = 9.0 / 8.0
+#: [-] twist rows evaluated first (the largest bounds) for the value the others must reach
+FIRST_ROWS = 8
 #: [-] a speed whose step is an exact multiple of the arc grid's up to round-off takes it
 STRIDE_ROUND_OFF = 1e-9
 #: [-] deflection limit L / delta: EN 1990 A2.4.4.2.3(1)'s L / 600 unless the engineer gives
@@ -253,18 +260,40 @@ def case_peaks(*, t, acceleration, deflection, static, torsion, layout: Layout, 
     """The row of one case from its histories: ``acceleration`` (n_t, n_acc) [m/s^2] at the
     acceleration points, ``deflection``/``static`` (n_t, n_span) [m] dynamic and pseudo-static
     vertical displacement at the midspans, ``torsion`` (n_t, n_node) [rad] at the FE nodes."""
+    twist = sampled_peaks(np.abs(layout.twist_matrix @ torsion.T).T)
+    return case_row(t=t, acceleration=acceleration, deflection=deflection, static=static,
+                    twist=float(twist.max()), layout=layout, f_max=f_max, speed=speed)
+
+
+def case_row(*, t, acceleration, deflection, static, twist: float, layout: Layout,
+             f_max: float, speed: float) -> dict[str, float]:
+    """:func:`case_peaks` with the largest deck twist over 3 m ``twist`` [m] given."""
     acc = sampled_peaks(np.abs(eurocode.lowpass_up_to(acceleration, t, f_max)))
     j = int(np.argmax(acc))
     y_dyn, y_stat = sampled_peaks(np.abs(deflection)), sampled_peaks(np.abs(static))
     ratio = np.array(layout.spans) / np.maximum(y_dyn, np.finfo(float).tiny)
-    twist = sampled_peaks(np.abs(layout.twist_matrix @ torsion.T).T)
     k = int(np.argmin(ratio))
     return {"deck_acc": float(acc[j]), "deck_acc_s": layout.acceleration_points[j],
             "phi_dyn": float(np.max(y_dyn / y_stat) - 1.0),
             "static_deflection": float(y_stat.max()), "deflection": float(y_dyn[k]),
             "span_over_deflection": float(ratio[k]),
-            "twist_mm": 1e3 * float(twist.max()),
+            "twist_mm": 1e3 * twist,
             "twist_limit_mm": 1e3 * eurocode.twist_limit(speed)}
+
+
+def largest_sampled_peak(bound: np.ndarray, rows_of, first: int = FIRST_ROWS) -> float:
+    """max over the rows j of ``sampled_peaks(|y_j|)``, the rows evaluated only where they can
+    reach it: ``bound`` (n,) upper bounds of max_k |y_j(t_k)|; ``rows_of(idx)`` the rows idx
+    exactly, (n_t, len(idx)).  The ``first`` rows of the largest bounds give a value L; a row
+    with VERTEX_BOUND x bound <= L cannot exceed L (its sampled peak is at most VERTEX_BOUND x
+    its largest sample); the others are evaluated.  The result is the maximum over every row."""
+    order = np.argsort(-bound, kind="stable")
+    best = float(sampled_peaks(np.abs(rows_of(np.sort(order[:first])))).max())
+    rest = order[first:]
+    rest = np.sort(rest[VERTEX_BOUND * bound[rest] > best])
+    if len(rest):
+        best = max(best, float(sampled_peaks(np.abs(rows_of(rest))).max()))
+    return best
 
 
 def case_summary(result, scenario) -> dict[str, float]:
@@ -329,25 +358,32 @@ def crossing_peaks(bridge, train, speed_kmh: float, *, dt: float) -> dict[str, f
 
 
 class _Sweeper:
-    """One train's crossings at any speed on the bridge's engine (``TrainSweep``: its loads
-    tabulated once on an arc grid, each speed reading every stride-th row, h <= dt)."""
+    """One train's crossings at any speed on the bridge's engine (``solvers.train_sweep``: its
+    loads tabulated once on an arc grid, each speed reading every stride-th row, h <= dt; the
+    deck twist a combination of the torsion rows, evaluated where its bound can reach the
+    largest, :func:`largest_sampled_peak`)."""
 
     def __init__(self, bridge, train, *, dt: float, min_speed_kmh: float,
                  max_speed_kmh: float) -> None:
-        from vbi_exudyn.solvers.moving_load import TrainSweep, _axles
+        from vbi_exudyn.solvers.moving_load import _axles
+        from vbi_exudyn.solvers.train_sweep import TrainSweep
 
         self.bridge, self.train, self.dt = bridge, train, dt
-        self.layout = Layout.of(bridge)
-        self.model = moving_load_model(bridge, self.layout.outputs)
+        self.layout = layout = Layout.of(bridge)
+        self.model = moving_load_model(bridge, layout.outputs)
         sc = scenario_of(bridge, train, min_speed_kmh)
         self.axles = _axles(sc)
         self.delta = dt * sc.speed * sc.deck_arc_ratio  # stride 1 at the slowest speed
         cant = bridge.cant
+        n = len(layout.midspans)
+        # the twist rows as combinations of the displacement rows (midspans, then torsions)
+        twist = sp.hstack([sp.csr_matrix((layout.twist_matrix.shape[0], n)),
+                           layout.twist_matrix]).tocsr()
         self.sweep = TrainSweep(self.model, axle_mass=self.axles.mass,
                                 axle_offset=self.axles.offset, front_start=sc.front_start,
                                 delta=self.delta, cant=None if isinstance(cant, str) else float(cant),
                                 straight=not math.isfinite(bridge.radius),
-                                max_stride=self._stride(max_speed_kmh))
+                                max_stride=self._stride(max_speed_kmh), combinations=twist)
         self.f_max = eurocode.vertical_modes(bridge).cutoff_hz
 
     def _stride(self, speed_kmh: float) -> int:
@@ -362,13 +398,14 @@ class _Sweeper:
         stride = self._stride(speed_kmh)
         steps = step_count(sc.end_time * rate, stride * self.delta)
         g = sc.g if sc.gravity else 0.0
-        h = self.sweep.crossing(speed=sc.speed, arc_rate=rate, cant=sc.cant_angle,
-                                track_radius=sc.track_radius, g_load=g, g_static=g,
-                                stride=stride, steps=steps)
+        x = self.sweep.modal(speed=sc.speed, arc_rate=rate, cant=sc.cant_angle,
+                             track_radius=sc.track_radius, g_load=g, g_static=g,
+                             stride=stride, steps=steps)
         n = len(self.layout.midspans)
-        return case_peaks(t=h.t, acceleration=h.acceleration, deflection=h.displacement[:, :n],
-                          static=h.pseudo_static, torsion=h.displacement[:, n:],
-                          layout=self.layout, f_max=self.f_max, speed=sc.speed)
+        twist = largest_sampled_peak(x.combination_bound(), x.combination)
+        return case_row(t=x.t, acceleration=x.acceleration(), deflection=x.displacement(
+            np.arange(n)), static=x.pseudo_static, twist=twist, layout=self.layout,
+            f_max=self.f_max, speed=sc.speed)
 
 
 # ----------------------------------------------------------------------------- the sweep
@@ -459,7 +496,10 @@ def run_check(spec: En1991Check, *, scheduler=None, workers: int | None = None,
               out=None, progress: bool = False) -> CheckResult:
     """Run the check (module docstring).  ``scheduler`` (a Dask address, "serial", or
     "local" for an embedded cluster): the cases run on the study layer, stored under
-    ``out``/store; None: in this process."""
+    ``out``/store, round by round of the refinement (``workers``: the embedded cluster's);
+    None: in this process, one train after the other (its load tables built, its speeds swept
+    and refined, its tables dropped), or with ``workers`` > 1 in that many processes, one train
+    per task (the bridge's engine built here first and inherited where processes fork)."""
     start = time.perf_counter()
     bridge = checked_bridge(spec)
     trains = _trains(spec)
@@ -467,43 +507,91 @@ def run_check(spec: En1991Check, *, scheduler=None, workers: int | None = None,
     dt = check_dt(bridge, spec.dt)
     layout = Layout.of(bridge)
     model = moving_load_model(bridge, layout.outputs)
-    rows: dict[tuple[str, float], dict] = {}
-    pending = [(tr.name, float(v)) for tr in trains for v in spec.speeds_kmh]
-    by_name = {tr.name: tr for tr in trains}
-    sweepers: dict[str, _Sweeper] = {}
-    for round_ in range(MAX_REFINE_ROUNDS + 1):
-        if scheduler is None:
-            for name, v in pending:
-                if name not in sweepers:
-                    sweepers[name] = _Sweeper(bridge, by_name[name].force, dt=dt,
-                                              min_speed_kmh=spec.min_speed_kmh,
-                                              max_speed_kmh=spec.top_speed_kmh)
-                rows[name, v] = sweepers[name].peaks(v)
+    if scheduler is None:
+        jobs = [(bridge, tr, spec, dt, modes.f1, progress) for tr in trains]
+        n_proc = 1 if workers is None else max(1, min(int(workers), len(trains)))
+        if n_proc == 1:
+            per_train = [_sweep_train(*job) for job in jobs]
         else:
-            rows.update(_run_on_study(bridge, by_name, pending, dt, scheduler, workers, out,
-                                      progress))
-        for name, v in pending:
-            rows[name, v].update(train=name, speed_kmh=v, refined=round_ > 0)
-        if progress:
-            print(f"  [en1991] round {round_}: {len(pending)} cases ({len(rows)} in all)")
-        pending = []
-        for tr in trains:
-            speeds = np.array([v for (n, v) in rows if n == tr.name])
-            for column in ("deck_acc", "phi_dyn"):
-                values = np.array([rows[tr.name, v][column] for v in speeds])
-                new = eurocode.refine_speeds(speeds, values, tolerance=spec.refine_kmh,
-                                             predicted=_predicted(spec, modes.f1, tr),
-                                             min_relative_height=REFINE_MIN_HEIGHT)
-                pending += [(tr.name, round(float(v), 6)) for v in new
-                            if spec.min_speed_kmh <= v <= spec.top_speed_kmh
-                            and (tr.name, round(float(v), 6)) not in rows]
-        pending = sorted(set(pending))
-        if not pending:
-            break
-    table = sorted(rows.values(), key=lambda r: (r["train"], r["speed_kmh"]))
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor
+
+            methods = multiprocessing.get_all_start_methods()
+            context = multiprocessing.get_context("fork" if "fork" in methods else None)
+            with ProcessPoolExecutor(n_proc, mp_context=context) as pool:
+                per_train = list(pool.map(_sweep_train_job, jobs))
+        table = [r for rows in per_train for r in rows]
+    else:
+        table = _run_rounds_on_study(spec, bridge, trains, modes.f1, dt, scheduler, workers,
+                                     out, progress)
+    table = sorted(table, key=lambda r: (r["train"], r["speed_kmh"]))
     info = _bridge_info(spec, bridge, model, modes, dt, trains, layout, table)
     info["wall_time_s"] = time.perf_counter() - start
     return CheckResult(spec=spec, rows=table, checks=_checks(spec, table, info), info=info)
+
+
+def _refinements(spec: En1991Check, n0: float, train: _Train, rows: dict[float, dict]
+                 ) -> list[float]:
+    """[km/h] the next speeds of ``train`` whose cases so far are ``rows`` (by speed): every
+    peak of its deck-acceleration and dynamic-factor curves refined by
+    ``post.eurocode.refine_speeds`` (module docstring), within the swept range, not yet run."""
+    speeds = np.array(list(rows))
+    new = set()
+    for column in ("deck_acc", "phi_dyn"):
+        values = np.array([rows[v][column] for v in speeds])
+        for v in eurocode.refine_speeds(speeds, values, tolerance=spec.refine_kmh,
+                                        predicted=_predicted(spec, n0, train),
+                                        min_relative_height=REFINE_MIN_HEIGHT):
+            key = round(float(v), 6)
+            if spec.min_speed_kmh <= v <= spec.top_speed_kmh and key not in rows:
+                new.add(key)
+    return sorted(new)
+
+
+def _sweep_train(bridge, train: _Train, spec: En1991Check, dt: float, n0: float,
+                 progress: bool = False) -> list[dict]:
+    """Every case of one train in this process: the coarse grid, then the refinement rounds
+    (:func:`_refinements`) until none is left or MAX_REFINE_ROUNDS."""
+    sweeper = _Sweeper(bridge, train.force, dt=dt, min_speed_kmh=spec.min_speed_kmh,
+                       max_speed_kmh=spec.top_speed_kmh)
+    rows: dict[float, dict] = {}
+    pending = [float(v) for v in spec.speeds_kmh]
+    for round_ in range(MAX_REFINE_ROUNDS + 1):
+        for v in pending:
+            rows[v] = {**sweeper.peaks(v), "train": train.name, "speed_kmh": v,
+                       "refined": round_ > 0}
+        pending = _refinements(spec, n0, train, rows)
+        if not pending:
+            break
+    if progress:
+        print(f"  [en1991] {train.name}: {len(rows)} cases", flush=True)
+    return list(rows.values())
+
+
+def _sweep_train_job(job) -> list[dict]:
+    """:func:`_sweep_train` of one (bridge, train, spec, dt, n0, progress) task of a pool."""
+    return _sweep_train(*job)
+
+
+def _run_rounds_on_study(spec, bridge, trains, n0, dt, scheduler, workers, out, progress
+                         ) -> list[dict]:
+    """Every case on the study layer, one Study per refinement round over all trains."""
+    rows: dict[str, dict[float, dict]] = {tr.name: {} for tr in trains}
+    pending = [(tr.name, float(v)) for tr in trains for v in spec.speeds_kmh]
+    by_name = {tr.name: tr for tr in trains}
+    for round_ in range(MAX_REFINE_ROUNDS + 1):
+        done = _run_on_study(bridge, by_name, pending, dt, scheduler, workers, out, progress)
+        for name, v in pending:
+            rows[name][v] = {**done[name, v], "train": name, "speed_kmh": v,
+                             "refined": round_ > 0}
+        if progress:
+            total = sum(len(r) for r in rows.values())
+            print(f"  [en1991] round {round_}: {len(pending)} cases ({total} in all)")
+        pending = [(tr.name, v) for tr in trains
+                   for v in _refinements(spec, n0, tr, rows[tr.name])]
+        if not pending:
+            break
+    return [r for tr in trains for r in rows[tr.name].values()]
 
 
 def _run_on_study(bridge, by_name, pending, dt, scheduler, workers, out, progress):
@@ -607,5 +695,5 @@ def _checks(spec: En1991Check, table: list[dict], info: dict) -> list[CheckLine]
 
 
 __all__ = ["COLUMNS", "CheckLine", "CheckResult", "En1991Check", "Layout", "case_peaks",
-           "case_summary", "check_dt", "checked_bridge", "crossing_peaks", "run_check",
-           "scenario_of"]
+           "case_row", "case_summary", "check_dt", "checked_bridge", "crossing_peaks",
+           "largest_sampled_peak", "run_check", "scenario_of"]

@@ -13,7 +13,7 @@ piecewise-linear force; no finite-element system is solved per step (docs/en1991
    are tabulated once as cubic coefficients G[e, r] (``_DeckTables``); the loads of all axles
    and steps are then one sparse matrix A (steps x (element, power)) with entries m_p xi^r, and
    A @ G gives at once the modal forces f = Phi^T F (one column per mode) and the quasi-static
-   responses R K^-1 F at the recorded points.  For a sweep of speeds (``TrainSweep``) A @ G is
+   responses R K^-1 F at the recorded points.  For a sweep of speeds (``solvers.train_sweep``) A @ G is
    tabulated once per train on an arc grid of the front axle and every speed reads every
    stride-th row.
 2. **Exact recurrence** (Nigam & Jennings 1969, Bull. Seism. Soc. Am. 59(2) 909-922; Chopra,
@@ -166,26 +166,43 @@ def transfer_functions(rec: Recurrence) -> tuple[np.ndarray, np.ndarray, np.ndar
 
 def modal_response(rec: Recurrence, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(q, q'') (n_t, n) of the modes of ``rec`` at rest at t_0 under forces ``f`` (n_t, n)
-    sampled at t_k = k h and linear between the samples [per mass-normalised mode].
-
-    The recurrence as two filters per mode (:func:`transfer_functions`, one ``lfilter`` each,
-    no loop over steps).  The z-transform of u_k = G0 f_k + G1 f_{k+1} is (G0 + z G1) F(z)
-    - z G1 f_0: a force already non-zero at t_0 (a load put on the deck at rest) subtracts the
-    free response E^k G1 f_0, filtered from an impulse."""
+    sampled at t_k = k h and linear between the samples [per mass-normalised mode]
+    (:func:`modal_filters` of every mode)."""
     f = np.asarray(f, dtype=float)
-    n_t, n = f.shape
+    q, acc = modal_filters(rec, np.ascontiguousarray(f.T))
+    return q.T, acc.T
+
+
+def modal_filters(rec: Recurrence, fT: np.ndarray, *, q_rows: slice = slice(None),
+                  acc_rows: slice = slice(None), dynamic: bool = False
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """(q (n_q, n_t), q'' (n_acc, n_t)) of the modes ``q_rows`` and ``acc_rows`` (slices of
+    the modes of ``rec``) at rest at t_0 under forces ``fT`` (n, n_t), one row per mode, sampled
+    at t_k = k h and linear between the samples: each output only where it is read, the modes
+    in neither not filtered.  ``dynamic``: q - f / w^2 instead of q (the dynamic part of the
+    static correction, item 3).
+
+    The recurrence as two filters per mode (:func:`transfer_functions`, no loop over steps):
+    the common denominator once per mode (w = F / A, one ``lfilter``), the numerators as
+    three-tap sums over the modes at once, q = B_q w, q'' = B_a w, and f / w^2 = A w / w^2
+    (w is F / A from rest: f = A w exactly), so q - f / w^2 = (B_q - A / w^2) w.  The
+    z-transform of u_k = G0 f_k + G1 f_{k+1} is (G0 + z G1) F(z) - z G1 f_0: a force already
+    non-zero at t_0 (a load put on the deck at rest) subtracts the free response E^k G1 f_0,
+    filtered from an impulse."""
+    n, n_t = fT.shape
+    modes = np.arange(n)
+    q_idx, a_idx = modes[q_rows], modes[acc_rows]
     b_q, b_a, a = transfer_functions(rec)
-    fT = np.ascontiguousarray(f.T)
-    # the common denominator once per mode (w = F / A), the numerators as three-tap sums
-    # over every mode at once: q = B_q w, q'' = B_a w
+    if dynamic:
+        b_q = b_q - a / rec.omega2[:, None]
+    used = np.union1d(q_idx, a_idx)
     w = np.empty((n, n_t))
-    for m in range(n):
+    for m in used:
         w[m] = lfilter([1.0], a[m], fT[m])
-    q, acc = b_q[:, :1] * w, b_a[:, :1] * w
-    for lag in (1, 2):
-        q[:, lag:] += b_q[:, lag:lag + 1] * w[:, :-lag]
-        acc[:, lag:] += b_a[:, lag:lag + 1] * w[:, :-lag]
-    start = np.flatnonzero(np.abs(fT[:, 0]) > START_ROUND_OFF * np.abs(fT).max(axis=1))
+    q, acc = _taps(b_q[q_rows], w[q_rows]), _taps(b_a[acc_rows], w[acc_rows])
+    nonzero = used[fT[used, 0] != 0.0]
+    peak = np.abs(fT[nonzero]).max(axis=1, initial=0.0)
+    start = nonzero[np.abs(fT[nonzero, 0]) > START_ROUND_OFF * peak]
     if len(start):  # minus E^k G1 f_0: [q, q'] of the free response, q'' = -d q' - w^2 q
         E, G1 = rec.E[start], rec.G1[start]
         impulse = np.zeros(n_t)
@@ -194,12 +211,25 @@ def modal_response(rec: Recurrence, f: np.ndarray) -> tuple[np.ndarray, np.ndarr
                                np.zeros(len(start))])
         b_y = np.column_stack([G1[:, 1], E[:, 1, 0] * G1[:, 0] - E[:, 0, 0] * G1[:, 1],
                                np.zeros(len(start))])
+        at_q = {int(m): i for i, m in enumerate(q_idx)}
+        at_a = {int(m): i for i, m in enumerate(a_idx)}
         for i, m in enumerate(start):
             dq = lfilter(b_x[i], a[m], impulse) * fT[m, 0]
-            dv = lfilter(b_y[i], a[m], impulse) * fT[m, 0]
-            q[m] -= dq
-            acc[m] += rec.damping[m] * dv + rec.omega2[m] * dq
-    return q.T, acc.T
+            if m in at_q:
+                q[at_q[m]] -= dq
+            if m in at_a:
+                dv = lfilter(b_y[i], a[m], impulse) * fT[m, 0]
+                acc[at_a[m]] += rec.damping[m] * dv + rec.omega2[m] * dq
+    return q, acc
+
+
+def _taps(b: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """(n, n_t) the three-tap numerators ``b`` (n, 3) applied to w (n, n_t):
+    b_0 w_k + b_1 w_{k-1} + b_2 w_{k-2}."""
+    out = b[:, :1] * w
+    for lag in (1, 2):
+        out[:, lag:] += b[:, lag:lag + 1] * w[:, :-lag]
+    return out
 
 
 # ----------------------------------------------------------------------------- the engine
@@ -364,110 +394,6 @@ class MovingLoadModel:
         ps = loads[:, n_m + n_d:][:, self._ps_order]
         return Histories(t=t, displacement=disp, acceleration=acceleration, pseudo_static=ps,
                          modal_force=f)
-
-
-class TrainSweep:
-    """One train's loads on ``model`` tabulated once over its front positions, for crossings at
-    any speed (an EN check crosses with each train at a hundred speeds).
-
-    On the arc grid s_j = s_0 + j delta the load rows are speed-independent: a crossing at deck
-    arc rate v_s sampled at h = stride delta / v_s (an integer ``stride``) reads every
-    stride-th row exactly -- no interpolation -- and the second time derivatives scale by
-    v_s^2.  The load rows are linear in the Gamma row of the loads, which depends on the speed
-    (cant, centrifugal force): the products are kept per rail quantity [v, w, r_x] that the
-    loads can load (``_row_basis``) and combined per crossing.
-
-    Parameters
-    ----------
-    model
-        The bridge's :class:`MovingLoadModel`.
-    axle_mass, axle_offset
-        [kg], [m] (n_a,) the train's axles (P / g; behind the front axle).
-    front_start
-        [m] deck arc of the front axle at t = 0.
-    delta
-        [m] the finest arc step (stride 1).
-    cant, straight
-        The cant [rad], None when it follows the speed ("balanced"); whether the track is
-        straight (fewer quantities kept).
-    max_stride
-        [-] the largest stride a crossing will read (the rows reach one stride past the end).
-    """
-
-    def __init__(self, model: MovingLoadModel, *, axle_mass: np.ndarray, axle_offset: np.ndarray,
-                 front_start: float, delta: float, cant: float | None, straight: bool,
-                 max_stride: int) -> None:
-        self.model, self.delta, self.front_start = model, float(delta), float(front_start)
-        length = model.rail.deck_length - front_start - float(np.min(axle_offset))
-        self.rows = int(math.ceil(length / delta)) + 1 + int(max_stride)
-        s = np.arange(self.rows) * delta  # front advance; "time" at unit rate
-        A, A2 = model.tables.sampling(s, axle_mass, axle_offset, front_start, 1.0)
-        track = model.bridge.track
-        self._basis = _row_basis(track, cant, straight)
-        n_m, n_d = model.n_modes, model.R_d_phi.shape[0]
-        tables = model.tables
-        # (rows, n_b, cols): a crossing's loads are one contraction of the strided rows
-        self.Y = np.stack([A @ tables.combine(row, slice(0, n_m + n_d)) for row in self._basis],
-                          axis=1)
-        self.Y2 = np.stack([A2 @ tables.combine(row, model._acc) for row in self._basis], axis=1)
-        self._inv_w2 = 1.0 / model.omega**2  # the modes' own static part, f / w^2
-        self._R_d_phi32 = model.R_d_phi.astype(np.float32)
-        # the pseudo-static forces act at the centreline, whose position the cant leaves
-        rails = rail_geometry(centre_offset=track.centre_offset, lower_rail_height=track.h,
-                              half_gauge=0.0, cant=0.0)
-        self.Yv = A @ tables.combine(gamma_row(rails.centre, (1.0, 0.0)), model._ps_vertical)
-        self.Yh = A @ tables.combine(gamma_row(rails.centre, (0.0, 1.0)), model._ps_horizontal)
-
-    def crossing(self, *, speed: float, arc_rate: float, cant: float, track_radius: float,
-                 g_load: float, g_static: float, stride: int, steps: int) -> Histories:
-        """The crossing at ``speed`` [m/s] (deck arc rate ``arc_rate``), sampled every
-        ``stride`` rows (h = stride delta / arc_rate), ``steps`` steps; the rest as
-        :meth:`MovingLoadModel.crossing`."""
-        model = self.model
-        if steps * stride >= self.rows:
-            raise ValueError(f"`steps` = {steps!r} x `stride` = {stride!r}: beyond the "
-                             f"{self.rows} tabulated rows of the train's crossing")
-        h = stride * self.delta / arc_rate
-        track = model.bridge.track
-        a_c = 0.0 if not math.isfinite(track_radius) else speed**2 / track_radius
-        c, s = math.cos(cant), math.sin(cant)
-        rails = rail_geometry(centre_offset=track.centre_offset, lower_rail_height=track.h,
-                              half_gauge=0.0, cant=cant)
-        gam = gamma_matrix(KIND_LOAD, rails)
-        load_row = -((g_load * c + a_c * s) * gam[0] + (a_c * c - g_load * s) * gam[1])
-        coef = np.linalg.lstsq(self._basis.T, load_row, rcond=None)[0]
-        sel = slice(0, steps * stride + 1, stride)
-        loads = coef[0] * self.Y[sel, 0]
-        loads2 = (coef[0] * arc_rate**2) * self.Y2[sel, 0]
-        for b in range(1, len(coef)):
-            loads += coef[b] * self.Y[sel, b]
-            loads2 += (coef[b] * arc_rate**2) * self.Y2[sel, b]
-        n_m = model.n_modes
-        f = loads[:, :n_m]
-        q, acc = modal_response(model.recurrence(h), f)
-        q -= f * self._inv_w2  # the dynamic part: one product per output kind
-        # in single precision (half the time of the largest product on long decks): the
-        # dynamic part's 6e-8 round-off is far below the check's 0.5 %; the static part,
-        # where the deflection's size lies, stays double
-        disp = loads[:, n_m:] + q.astype(np.float32) @ self._R_d_phi32.T
-        acc -= loads2[:, :n_m] * self._inv_w2
-        acceleration = acc @ model.R_a_phi.T + loads2[:, n_m:]
-        ps = np.hstack([-g_static * self.Yv[sel], -a_c * self.Yh[sel]])
-        return Histories(t=np.arange(steps + 1) * h, displacement=disp,
-                         acceleration=acceleration, pseudo_static=ps[:, model._ps_order],
-                         modal_force=f)
-
-
-def _row_basis(track, cant: float | None, straight: bool) -> np.ndarray:
-    """(n_b, 3) Gamma rows spanning every load row a crossing can have: the normal row alone
-    on straight uncanted track (no centrifugal force), normal and tangential at a fixed cant,
-    the three rail quantities when the cant follows the speed ("balanced")."""
-    if cant is None:
-        return np.eye(3)
-    rails = rail_geometry(centre_offset=track.centre_offset, lower_rail_height=track.h,
-                          half_gauge=0.0, cant=cant)
-    gam = gamma_matrix(KIND_LOAD, rails)
-    return gam[:1] if straight and cant == 0.0 else gam
 
 
 class _DeckTables:
@@ -685,6 +611,5 @@ def _result(sc, model: MovingLoadModel, axles: _Axles, hist: Histories, grid: Ti
 
 
 __all__ = ["BASIS_FACTOR", "Histories", "MovingLoadModel", "MovingLoadSolver", "Outputs", "Recurrence",
-           "TrainSweep",
-           "basis_cutoff", "choose_solver", "exact_recurrence", "modal_response", "transfer_functions",
-           "moving_forces_only", "moving_load_model"]
+           "basis_cutoff", "choose_solver", "exact_recurrence", "modal_filters", "modal_response",
+           "moving_forces_only", "moving_load_model", "transfer_functions"]
