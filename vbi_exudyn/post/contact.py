@@ -57,8 +57,13 @@ class LiftInterval:
 
 def state_from_normal_forces(normal: np.ndarray) -> np.ndarray:
     """(n_t, n_w, 2) bool: the rigid contact's state, True where the normal force [N] > 0 (False:
-    the rail holds the wheel in tension, a wheel that would lift)."""
-    return np.asarray(normal) > 0.0
+    the rail holds the wheel in tension, a wheel that would lift).  The same forces at every
+    sample (a read-only broadcast view: moving loads) give the same read-only view of the
+    state, not n_t copies."""
+    normal = np.asarray(normal)
+    if normal.ndim == 3 and normal.shape[0] > 1 and normal.strides[0] == 0:
+        return np.broadcast_to(normal[:1] > 0.0, normal.shape)
+    return normal > 0.0
 
 
 def contact_state(forces: np.ndarray, static: np.ndarray) -> np.ndarray:

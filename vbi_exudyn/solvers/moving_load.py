@@ -385,12 +385,13 @@ class MovingLoadModel:
         A, A2 = tables.sampling(t, axle_mass, axle_offset, front_start, arc_rate)
         loads = A @ np.hstack(H)
         f = loads[:, :n_m]
-        q, acc = modal_response(self.recurrence(h), f)
-        disp = loads[:, n_m:n_m + n_d] + (q - f / self.omega**2) @ self.R_d_phi.T
+        # q - f / w^2 (item 3) and q'' of every mode, one row per mode
+        q, acc = modal_filters(self.recurrence(h), np.ascontiguousarray(f.T), dynamic=True)
+        disp = loads[:, n_m:n_m + n_d] + (self.R_d_phi @ q).T
         # item 4: the residual flexibility's quasi-static acceleration R (K^-1 - Phi W^-2 Phi^T) F''
         loads2 = A2 @ tables.combine(load_row, self._acc)
-        f2 = loads2[:, :n_m]
-        acceleration = (acc - f2 / self.omega**2) @ self.R_a_phi.T + loads2[:, n_m:]
+        acc -= loads2[:, :n_m].T / self.omega[:, None] ** 2
+        acceleration = (self.R_a_phi @ acc).T + loads2[:, n_m:]
         ps = loads[:, n_m + n_d:][:, self._ps_order]
         return Histories(t=t, displacement=disp, acceleration=acceleration, pseudo_static=ps,
                          modal_force=f)
@@ -578,7 +579,9 @@ def _result(sc, model: MovingLoadModel, axles: _Axles, hist: Histories, grid: Ti
     vals = values[keep, :n_p]
     acc = hist.acceleration[keep].reshape(len(t), n_p, nq)
     ps = hist.pseudo_static[keep].reshape(len(t), n_p, nq)
-    env_min, env_max = values[:, n_p:].min(axis=0), values[:, n_p:].max(axis=0)
+    envelope = hist.displacement[:, n_p * nq:]  # (n_t, n_node * nq), reduced as one 2-D block
+    env_min = envelope.min(axis=0).reshape(-1, nq)
+    env_max = envelope.max(axis=0).reshape(-1, nq)
     n_t, n_w, n_v = len(t), len(axles.mass), len(sc.train.vehicles)
     forces = np.zeros((n_w, 3))
     forces[:, 0] = forces[:, 1] = 0.5 * axles.load[:, 0]
