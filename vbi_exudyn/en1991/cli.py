@@ -49,7 +49,10 @@ def add_command(sub, formatter, *, run_script, usage_error) -> None:
                         "tcp://HOST:PORT, 'local' (embedded cluster) or 'serial'; default: "
                         "in this process")
     p.add_argument("--workers", type=int, default=None,
-                   help="worker processes of --scheduler local (default: one per core)")
+                   help="worker processes: of --scheduler local (default one per core); without "
+                        "--scheduler, processes over the trains (default 1: this process, the "
+                        "cases being milliseconds each; 2 halves the wall time on a free "
+                        "second core)")
     p.set_defaults(func=lambda args: run(args, run_script=run_script, usage_error=usage_error))
 
 
