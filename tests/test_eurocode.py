@@ -53,6 +53,18 @@ def test_filter_keeps_f_max_and_removes_twice_it():
     assert np.max(np.abs(cut[mid])) < 1.0 / 600.0
 
 
+@pytest.mark.parametrize("fc", [33.0, 40.0, 48.3])
+def test_the_closed_form_butterworth_is_scipys(fc):
+    """``_butterworth`` against scipy.signal.butter(..., output="sos"): the same sections, to
+    round-off (1e-14 of the largest coefficient), at sampling rates from just above 2 fc."""
+    from scipy.signal import butter
+
+    for fs in np.linspace(2.05 * fc, 60.0 * fc, 40):
+        ref = butter(ec.DECK_FILTER_ORDER, fc, fs=fs, output="sos")
+        ours = ec._butterworth(fc, fs)
+        assert np.abs(ours - ref).max() <= 1e-14 * np.abs(ref).max(), fs
+
+
 def test_vertical_bending_modes_of_the_table1_bridge(section):
     """f1 = pi/(2 L^2) sqrt(EI/mu) (20 Hermite elements: 1e-3), f3 = 9 f1; the lateral and
     torsional modes in between are not counted."""

@@ -235,10 +235,29 @@ def lowpass_up_to(x: np.ndarray, t: np.ndarray, f_max: float) -> np.ndarray:
 @functools.lru_cache(maxsize=64)
 def _butterworth(fc: float, fs: float) -> np.ndarray:
     """The DECK_FILTER_ORDER Butterworth low-pass at ``fc`` [Hz] for sampling ``fs`` [Hz] as
-    second-order sections, designed once per pair (a check filters a thousand crossings)."""
-    from scipy.signal import butter
+    second-order sections, ``scipy.signal.butter(N, fc, fs=fs, output="sos")`` in closed form
+    (a check's every speed has its own fs: butter's general design took ~1 ms a crossing).
 
-    return butter(DECK_FILTER_ORDER, fc, fs=fs, output="sos")
+    The analog prototype's poles -exp(i pi m / 2N), m = -N+1, -N+3, ..., N-1, scaled to the
+    prewarped cut-off w = 4 tan(pi Wn / 2) (Wn = 2 fc / fs, butter's normalisation to fs = 2),
+    mapped by the bilinear transform z = (4 + p) / (4 - p); the N zeros at z = -1; the gain
+    w^N / prod(4 - p) on the first section; the sections ordered as ``zpk2sos`` orders them,
+    the pole pair closest to the unit circle last (equal to butter's to 2e-16, tested)."""
+    N = DECK_FILTER_ORDER
+    if N % 2:
+        raise ValueError(f"DECK_FILTER_ORDER = {N}: the closed form pairs conjugate poles; give "
+                         "an even order")
+    warped = 4.0 * np.tan(np.pi * fc / fs)  # 4 tan(pi Wn / 2), Wn = 2 fc / fs
+    p_a = -np.exp(1j * np.pi * np.arange(-N + 1, N, 2) / (2 * N)) * warped
+    p_d = (4.0 + p_a) / (4.0 - p_a)
+    gain = warped**N / np.real(np.prod(4.0 - p_a))
+    upper = p_d[p_d.imag > 0.0]
+    upper = upper[np.argsort(np.abs(1.0 - np.abs(upper)))[::-1]]
+    sos = np.zeros((N // 2, 6))
+    sos[:, :3] = (1.0, 2.0, 1.0)  # (z + 1)^2
+    sos[:, 3], sos[:, 4], sos[:, 5] = 1.0, -2.0 * upper.real, np.abs(upper) ** 2
+    sos[0, :3] *= gain
+    return sos
 
 
 # ----------------------------------------------------------------------------- checks
