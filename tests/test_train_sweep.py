@@ -8,7 +8,7 @@
   twist from the rows its bound keeps (``largest_sampled_peak``) is the maximum over every row,
   with rows left out;
 * ``largest_sampled_peak`` is the maximum over every row also where a row's sampled peak lies
-  above its largest sample (the 9/8 of VERTEX_BOUND);
+  above its largest sample (VERTEX_DROP of the drop to a neighbour);
 * ``run_check`` with a process pool over the trains gives the in-process rows.
 """
 
@@ -21,7 +21,7 @@ import pytest
 
 from vbi_exudyn import Bridge, table1_section
 from vbi_exudyn.en1991.check import (
-    VERTEX_BOUND,
+    VERTEX_DROP,
     En1991Check,
     _Sweeper,
     check_dt,
@@ -59,7 +59,7 @@ def sweeper():
 def _crossing_args(sw, speed_kmh):
     sc = scenario_of(sw.bridge, sw.train, speed_kmh)
     rate = sc.speed * sc.deck_arc_ratio
-    stride = sw._stride(speed_kmh)
+    stride = sw._stride(sc)
     g = sc.g
     return sc, dict(speed=sc.speed, arc_rate=rate, cant=sc.cant_angle,
                     track_radius=sc.track_radius, g_load=g, g_static=g, stride=stride,
@@ -91,15 +91,16 @@ def test_the_twist_from_the_rows_its_bound_keeps_is_the_largest_of_all(sweeper):
     x = sw.sweep.modal(**args)
     n_c = sw.sweep.combinations.shape[0]
     every = x.combination(np.arange(n_c))
-    bound = x.combination_bound()
+    bound, steps = x.combination_bound(), x.combination_step_bound(args["stride"])
     assert np.all(np.abs(every).max(axis=0) <= bound * (1 + SAME))
+    assert np.all(np.abs(np.diff(every, axis=0)).max(axis=0) <= steps * (1 + SAME))
     evaluated = []
 
     def rows_of(idx):
         evaluated.extend(idx)
         return x.combination(idx)
 
-    ours = largest_sampled_peak(bound, rows_of)
+    ours = largest_sampled_peak(bound, rows_of, steps)
     assert ours == pytest.approx(sampled_peaks(np.abs(every)).max(), rel=SAME)
     assert len(evaluated) < n_c  # rows were left out
     # and the check's layout reads the same twist from the torsions (case_peaks)
@@ -116,10 +117,12 @@ def test_the_largest_sampled_peak_where_the_parabola_rises_above_the_samples():
     y = heights * np.exp(-(((t[:, None] - centres) / 0.3) ** 2))  # peaks between samples
     bound = np.abs(y).max(axis=0)
     peaks = sampled_peaks(np.abs(y))
-    assert np.any(peaks > bound)  # the vertex above the largest sample: the 9/8 is needed
-    assert np.all(peaks <= VERTEX_BOUND * bound)
-    ours = largest_sampled_peak(bound, lambda idx: y[:, idx], first=2)
-    assert ours == peaks.max()
+    steps = np.abs(np.diff(y, axis=0)).max(axis=0)
+    assert np.any(peaks > bound)  # the vertex above the largest sample: the margin is needed
+    assert np.all(peaks <= bound + VERTEX_DROP * np.minimum(bound, steps))
+    for step_bound in (None, steps):
+        ours = largest_sampled_peak(bound, lambda idx: y[:, idx], step_bound, first=2)
+        assert ours == peaks.max()
 
 
 def test_a_pool_over_the_trains_gives_the_rows_of_one_process():

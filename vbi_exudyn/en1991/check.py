@@ -66,8 +66,9 @@ REFINE_MIN_HEIGHT = 0.25
 SAMPLES_PER_PERIOD = 16
 #: [-] a sampled peak (``sampled_peaks``: the vertex of the parabola through the largest sample
 #: y1 and its neighbours y0, y2 in [0, y1]) exceeds y1 by (y0 - y2)^2 / (8 (2 y1 - y0 - y2))
-#: <= max(y1 - y0, y1 - y2) / 8 <= y1 / 8: at most 9/8 of the largest sample
-VERTEX_BOUND = 9.0 / 8.0
+#: <= max(y1 - y0, y1 - y2) / 8: at most this fraction of the larger drop to a neighbour
+#: (itself <= y1 and <= the largest step of the history)
+VERTEX_DROP = 1.0 / 8.0
 #: [-] twist rows evaluated first (the largest bounds) for the value the others must reach
 FIRST_ROWS = 8
 #: [-] a speed whose step is an exact multiple of the arc grid's up to round-off takes it
@@ -281,16 +282,21 @@ def case_row(*, t, acceleration, deflection, static, twist: float, layout: Layou
             "twist_limit_mm": 1e3 * eurocode.twist_limit(speed)}
 
 
-def largest_sampled_peak(bound: np.ndarray, rows_of, first: int = FIRST_ROWS) -> float:
+def largest_sampled_peak(bound: np.ndarray, rows_of, step_bound: np.ndarray | None = None,
+                         first: int = FIRST_ROWS) -> float:
     """max over the rows j of ``sampled_peaks(|y_j|)``, the rows evaluated only where they can
-    reach it: ``bound`` (n,) upper bounds of max_k |y_j(t_k)|; ``rows_of(idx)`` the rows idx
-    exactly, (n_t, len(idx)).  The ``first`` rows of the largest bounds give a value L; a row
-    with VERTEX_BOUND x bound <= L cannot exceed L (its sampled peak is at most VERTEX_BOUND x
-    its largest sample); the others are evaluated.  The result is the maximum over every row."""
+    reach it: ``bound`` (n,) upper bounds of max_k |y_j(t_k)|, ``step_bound`` (n,) of
+    max_k |y_j(t_k+1) - y_j(t_k)| (None: unknown); ``rows_of(idx)`` the rows idx exactly,
+    (n_t, len(idx)).  The ``first`` rows of the largest bounds give a value L.  A row's sampled
+    peak is at most its largest sample plus VERTEX_DROP x the larger drop to a neighbour, the
+    drop at most the sample and the largest step: a row with bound + VERTEX_DROP x min(bound,
+    step_bound) <= L cannot exceed L; the others are evaluated.  The result is the maximum over
+    every row."""
     order = np.argsort(-bound, kind="stable")
     best = float(sampled_peaks(np.abs(rows_of(np.sort(order[:first])))).max())
+    drop = bound if step_bound is None else np.minimum(bound, step_bound)
     rest = order[first:]
-    rest = np.sort(rest[VERTEX_BOUND * bound[rest] > best])
+    rest = np.sort(rest[bound[rest] + VERTEX_DROP * drop[rest] > best])
     if len(rest):
         best = max(best, float(sampled_peaks(np.abs(rows_of(rest))).max()))
     return best
@@ -383,26 +389,28 @@ class _Sweeper:
                                 axle_offset=self.axles.offset, front_start=sc.front_start,
                                 delta=self.delta, cant=None if isinstance(cant, str) else float(cant),
                                 straight=not math.isfinite(bridge.radius),
-                                max_stride=self._stride(max_speed_kmh), combinations=twist)
+                                max_stride=self._stride(scenario_of(bridge, train,
+                                                                    max_speed_kmh)),
+                                combinations=twist)
         self.f_max = eurocode.vertical_modes(bridge).cutoff_hz
 
-    def _stride(self, speed_kmh: float) -> int:
-        """[-] rows per step at ``speed_kmh``: the largest with h <= dt."""
-        sc = scenario_of(self.bridge, self.train, speed_kmh)
+    def _stride(self, sc) -> int:
+        """[-] rows per step of scenario ``sc``: the largest with h <= dt."""
         rate = sc.speed * sc.deck_arc_ratio
         return max(int(math.floor(self.dt * rate / self.delta * (1 + STRIDE_ROUND_OFF))), 1)
 
     def peaks(self, speed_kmh: float) -> dict[str, float]:
         sc = scenario_of(self.bridge, self.train, speed_kmh)
         rate = sc.speed * sc.deck_arc_ratio
-        stride = self._stride(speed_kmh)
+        stride = self._stride(sc)
         steps = step_count(sc.end_time * rate, stride * self.delta)
         g = sc.g if sc.gravity else 0.0
         x = self.sweep.modal(speed=sc.speed, arc_rate=rate, cant=sc.cant_angle,
                              track_radius=sc.track_radius, g_load=g, g_static=g,
                              stride=stride, steps=steps)
         n = len(self.layout.midspans)
-        twist = largest_sampled_peak(x.combination_bound(), x.combination)
+        twist = largest_sampled_peak(x.combination_bound(), x.combination,
+                                     x.combination_step_bound(stride))
         return case_row(t=x.t, acceleration=x.acceleration(), deflection=x.displacement(
             np.arange(n)), static=x.pseudo_static, twist=twist, layout=self.layout,
             f_max=self.f_max, speed=sc.speed)

@@ -24,12 +24,15 @@ An EN 1991-2 check crosses the bridge with each train at a hundred speeds
    (:meth:`SweepCrossing.combination_bound`): |C u(t)| <= sum_b |c_b| max_j |C S_b(s_j)|
    + sum_m |(C R Phi)_m| max_k |q_m(t_k) - f_m(t_k) / w_m^2|, the static part's largest value
    over every tabulated row (a crossing reads a subset of them) and the triangle inequality over
-   the modes.  A caller evaluates exactly only the rows whose bound can reach the largest value
+   the modes; the same for the largest step between samples
+   (:meth:`SweepCrossing.combination_step_bound`, the static part's over the rows a stride
+   apart).  A caller evaluates exactly only the rows whose bounds can reach the largest value
    found (``en1991.check.largest_sampled_peak``).
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -134,9 +137,14 @@ class TrainSweep:
         if self.combinations is not None:
             self._C_phi = C_phi[:, order][:, self._q]
             self._reads_c = reads_c[:, self._q]
-            # (n_b, n_c) the static part's largest |value| over every tabulated row
-            self._static_max = np.stack([np.abs(self.combinations @ np.ascontiguousarray(
-                self._S[:, b].T)).max(axis=1) for b in range(len(basis))])
+            # (n_b, n_c) the static part's largest |value| over every tabulated row, and
+            # (max_stride, n_b, n_c) its largest step between rows stride apart
+            static = [self.combinations @ np.ascontiguousarray(self._S[:, b].T)
+                      for b in range(len(basis))]
+            self._static_max = np.stack([np.abs(c).max(axis=1) for c in static])
+            self._static_step = np.stack([np.stack([np.abs(c[:, k:] - c[:, :-k]).max(axis=1)
+                                                    for c in static])
+                                          for k in range(1, int(max_stride) + 1)])
         # the pseudo-static forces act at the centreline, whose position the cant leaves
         rails = rail_geometry(centre_offset=track.centre_offset, lower_rail_height=track.h,
                               half_gauge=0.0, cant=0.0)
@@ -204,6 +212,11 @@ class SweepCrossing:
     static2: np.ndarray
     pseudo_static: np.ndarray
 
+    @functools.cached_property
+    def _q32(self) -> np.ndarray:
+        """q in single precision, once per crossing (:func:`_recover`)."""
+        return self.q.astype(np.float32)
+
     def static(self, rows) -> np.ndarray:
         """(n_t, k) R K^-1 F(t) of the displacement rows ``rows``."""
         S = self.sweep._S
@@ -217,7 +230,7 @@ class SweepCrossing:
         outputs; None: all) [m, rad]."""
         sw = self.sweep
         rows = np.arange(sw._R_d.shape[0]) if rows is None else np.asarray(rows, dtype=int)
-        return _recover(sw._R_d[rows], sw._reads_d[rows], self.q, self.static(rows))
+        return _recover(sw._R_d[rows], sw._reads_d[rows], self._q32, self.static(rows))
 
     def acceleration(self) -> np.ndarray:
         """(n_t, n_a) every acceleration row [m/s^2, rad/s^2] (a transposed view)."""
@@ -233,6 +246,17 @@ class SweepCrossing:
         dynamic = np.abs(sw._C_phi) @ np.abs(self.q).max(axis=1)
         return np.abs(self.coef) @ sw._static_max + dynamic
 
+    def combination_step_bound(self, stride: int) -> np.ndarray:
+        """(n_c,) an upper bound of max_k |C u(t_k+1) - C u(t_k)| per combination row at the
+        crossing's ``stride``: the static part's largest step over the tabulated rows stride
+        apart plus the triangle inequality over the modes' largest steps."""
+        sw = self.sweep
+        if not 1 <= stride <= len(sw._static_step):
+            raise ValueError(f"`stride` = {stride!r}: the sweep tabulated the steps of strides "
+                             f"1..{len(sw._static_step)} (its max_stride)")
+        step = np.abs(np.diff(self.q, axis=1)).max(axis=1, initial=0.0)
+        return np.abs(self.coef) @ sw._static_step[stride - 1] + np.abs(sw._C_phi) @ step
+
     def combination(self, rows) -> np.ndarray:
         """(n_t, k) the combination rows ``rows`` (indices into C), exact."""
         sw = self.sweep
@@ -240,7 +264,7 @@ class SweepCrossing:
         C = sw.combinations[rows]
         cols = np.unique(C.indices)
         static = (C[:, cols] @ np.ascontiguousarray(self.static(cols).T)).T
-        return _recover(sw._C_phi[rows], sw._reads_c[rows], self.q, static)
+        return _recover(sw._C_phi[rows], sw._reads_c[rows], self._q32, static)
 
 
 def _contract(coef: np.ndarray, X: np.ndarray) -> np.ndarray:
@@ -251,8 +275,9 @@ def _contract(coef: np.ndarray, X: np.ndarray) -> np.ndarray:
     return out
 
 
-def _recover(R: np.ndarray, reads: np.ndarray, q: np.ndarray, static: np.ndarray) -> np.ndarray:
-    """(n_t, k) rows R (k, n_q) of the dynamic parts q (n_q, n_t) over the modes they read
+def _recover(R: np.ndarray, reads: np.ndarray, q32: np.ndarray, static: np.ndarray
+             ) -> np.ndarray:
+    """(n_t, k) rows R (k, n_q) of the dynamic parts q32 (n_q, n_t) over the modes they read
     (``reads`` (k, n_q)) plus their static parts ``static`` (n_t, k).  In single precision:
     the dynamic part's 6e-8 round-off is far below the check's 0.5 % (half the time of the
     largest products on long decks); the static part, where the size of a displacement lies,
@@ -261,7 +286,7 @@ def _recover(R: np.ndarray, reads: np.ndarray, q: np.ndarray, static: np.ndarray
     if len(modes) == 0:
         return np.array(static, dtype=float)
     Rm = R[:, modes].astype(np.float32)
-    qm = (q if len(modes) == q.shape[0] else q[modes]).astype(np.float32)
+    qm = q32 if len(modes) == q32.shape[0] else q32[modes]
     return static + (Rm @ qm).T
 
 
