@@ -21,7 +21,11 @@ measured first in the same process:
 
 Wall and process CPU times are printed (on a shared host the CPU time is this process's share).
 
+With ``--workers N`` (N > 1) (c) runs once more with N processes over the trains (the check's
+default is one process: the cases are milliseconds each).
+
     python benchmarks/bench_en1991.py [--quick] [--accuracy] [--accuracy-trains 1,4,10]
+                                      [--workers 2]
 """
 
 from __future__ import annotations
@@ -132,6 +136,8 @@ def main(argv=None) -> int:
     ap.add_argument("--accuracy", action="store_true", help="run (d) (minutes)")
     ap.add_argument("--accuracy-trains", default="1,4,10",
                     help="HSLM-A trains of (d) on the viaduct")
+    ap.add_argument("--workers", type=int, default=1,
+                    help="also run (c) with this many processes over the trains (>1)")
     ap.add_argument("--out", default="out/bench_en1991")
     args = ap.parse_args(argv)
     main_sc = Scenario(bridge=table1_bridge(radius=5000.0), train=default_car3d(), speed=kmh(300))
@@ -173,6 +179,11 @@ def main(argv=None) -> int:
         print(f"(c) full check, 8 x 32 m viaduct: {len(res8.rows)} cases, "
               f"{res8.info['modes']} modes, dt {1e3 * res8.info['dt_s']:.3f} ms; {res8.verdict()}")
         _line("    run_check + write_check", w8, c8, main_wall, TARGET_VIADUCT)
+        if args.workers > 1:
+            (_, wp, cp) = _timed(lambda: write_check(run_check(spec8, workers=args.workers),
+                                                     out / "viaduct_pool"))
+            _line(f"    the same, {args.workers} processes over the trains (cpu: this one's)",
+                  wp, cp, main_wall, TARGET_VIADUCT)
         results.append(("viaduct", res8, {f"HSLM-A{k}" for k in
                                           map(int, args.accuracy_trains.split(","))}))
     if args.accuracy:
