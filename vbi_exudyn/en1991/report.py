@@ -28,8 +28,10 @@ STUDY_INSTALL = 'pip install "vbi-exudyn[study]"'
 
 
 def write_table(result: CheckResult, folder: str | Path) -> list[Path]:
-    """``check_table.csv`` always, ``check_table.parquet`` when pandas and pyarrow are
-    installed (else one line on stderr naming the install); returns the written paths."""
+    """``check_table.csv`` always, ``check_table.parquet`` when pyarrow is installed (else one
+    line on stderr naming the install); returns the written paths.  The Parquet table is written
+    by pyarrow directly (``pd.read_parquet`` reads it as the frame of the rows; pandas' import
+    was a third of the report's time)."""
     import sys
 
     folder = Path(folder)
@@ -43,14 +45,15 @@ def write_table(result: CheckResult, folder: str | Path) -> list[Path]:
             w.writerow([r[c] for c in names])
     out = [path]
     try:
-        import pandas as pd
+        import pyarrow as pa
+        import pyarrow.parquet as pq
 
-        frame = pd.DataFrame([{c: r[c] for c in names} for r in result.rows])
+        table = pa.table({c: [r[c] for r in result.rows] for c in names})
         parquet = folder / "check_table.parquet"
-        frame.to_parquet(parquet, index=False)
+        pq.write_table(table, parquet)
         out.append(parquet)
     except ImportError:
-        print(f"vbi-exudyn: note: no Parquet table (needs pandas and pyarrow: {STUDY_INSTALL}); "
+        print(f"vbi-exudyn: note: no Parquet table (needs pyarrow: {STUDY_INSTALL}); "
               f"wrote {path.name}", file=sys.stderr)
     return out
 
