@@ -24,7 +24,8 @@ modal recurrences, no FE time stepping), and reads for every case
 
 Optionally the structural damping is increased by Delta zeta of EN 1991-2 6.4.6.3.1(3) Eq.
 (6.13) / Fig. 6.15 (spans below 30 m).  With ``scheduler`` the cases run on the study layer
-(``vbi_exudyn.study``, Dask), in-process otherwise.  The result holds one row per case and one
+(``vbi_exudyn.study``, Dask); otherwise in this process, one train after the other, or in
+``workers`` processes over the trains.  The result holds one row per case and one
 line per check; ``write_check`` writes the table (CSV, Parquet) and the HTML report.
 """
 
