@@ -11,9 +11,9 @@ An EN 1991-2 check crosses the bridge with each train at a hundred speeds
    interpolation -- and the second time derivatives scale by v_s^2.  The rows are linear in the
    Gamma row of the loads, which depends on the speed (cant, centrifugal force): they are kept
    per rail quantity [v, w, r_x] the loads can load (``_row_basis``) and combined per crossing.
-2. **Only the modes the loads drive**: a mode whose modal force stays at round-off over the
-   whole table (on straight track the lateral and axial modes under vertical loads) has
-   q = 0 at every speed; it is neither filtered nor read (FORCE_ROUND_OFF).
+2. **Only the modes the loads drive**: a mode whose deck-table column is at round-off (on
+   straight track the lateral and axial modes under vertical loads) has a round-off force at
+   every speed; it is neither filtered nor read (FORCE_ROUND_OFF).
 3. **Only the modes a row reads**: a vertical displacement row has round-off entries on the
    torsional and lateral modes, a torsion row on the vertical bending modes of a straight deck;
    each row's product runs over the modes it reads (ROW_ROUND_OFF).  Both prunings drop terms
@@ -47,14 +47,15 @@ from vbi_exudyn.solvers.moving_load import (
     modal_filters,
 )
 
-#: [-] a mode whose modal force stays below this fraction of the largest mode's over every
-#: tabulated row is not loaded: measured on eight straight 32 m spans, the 36 lateral and axial
-#: modes of 134 reach <= 4.8e-10, the loaded ones >= 0.12
+#: [-] a mode whose deck-table column (its rail rows per element and power of xi, for every
+#: Gamma row of the sweep) stays below this fraction of the largest mode's is not loaded (A >= 0:
+#: its force is at most the train's mass x POWERS x that column): measured on eight straight
+#: 32 m spans, the 36 lateral and axial modes of 134 at <= 3.6e-10, the others at >= 0.25
 FORCE_ROUND_OFF = 1e-8
 #: [-] a mode whose entries in the rows of one quantity stay below this fraction of their
-#: largest is not read by them: measured there, the vertical rows' entries on the 102 non-
-#: vertical modes <= 1.4e-11, the torsion rows' on the non-torsional ones <= 4.8e-10, against
-#: >= 0.1 on the modes they read
+#: largest is not read by them: measured there, the midspan deflections read 32 modes (the
+#: others <= 2.3e-10, these >= 0.16), the torsions 64 (<= 3.9e-10 / >= 0.49), the deck
+#: accelerations 33 (<= 4.6e-10 / >= 0.18)
 ROW_ROUND_OFF = 1e-8
 
 
