@@ -293,6 +293,8 @@ def largest_sampled_peak(bound: np.ndarray, rows_of, step_bound: np.ndarray | No
     drop at most the sample and the largest step: a row with bound + VERTEX_DROP x min(bound,
     step_bound) <= L cannot exceed L; the others are evaluated.  The result is the maximum over
     every row."""
+    if len(bound) <= 2 * first:  # few rows: all at once
+        return float(sampled_peaks(np.abs(rows_of(np.arange(len(bound))))).max())
     order = np.argsort(-bound, kind="stable")
     best = float(sampled_peaks(np.abs(rows_of(np.sort(order[:first])))).max())
     drop = bound if step_bound is None else np.minimum(bound, step_bound)

@@ -151,6 +151,18 @@ class TrainSweep:
                               half_gauge=0.0, cant=0.0)
         self.Yv = A @ tables.combine(gamma_row(rails.centre, (1.0, 0.0)), model._ps_vertical)
         self.Yh = A @ tables.combine(gamma_row(rails.centre, (0.0, 1.0)), model._ps_horizontal)
+        self._coef_of = np.linalg.pinv(basis.T)  # (n_b, 3): a Gamma row's basis coefficients
+        self._gammas: dict[float, np.ndarray] = {}
+
+    def _gamma(self, cant: float) -> np.ndarray:
+        """(2, 3) the (normal, tangential) Gamma rows of a load at the centreline at ``cant``
+        [rad] (kept per cant: one for a fixed cant)."""
+        if cant not in self._gammas:
+            track = self.model.bridge.track
+            rails = rail_geometry(centre_offset=track.centre_offset, lower_rail_height=track.h,
+                                  half_gauge=0.0, cant=cant)
+            self._gammas[cant] = gamma_matrix(KIND_LOAD, rails)
+        return self._gammas[cant]
 
     def modal(self, *, speed: float, arc_rate: float, cant: float, track_radius: float,
               g_load: float, g_static: float, stride: int, steps: int) -> SweepCrossing:
@@ -163,14 +175,11 @@ class TrainSweep:
             raise ValueError(f"`steps` = {steps!r} x `stride` = {stride!r}: beyond the "
                              f"{self.rows} tabulated rows of the train's crossing")
         h = stride * self.delta / arc_rate
-        track = model.bridge.track
         a_c = 0.0 if not math.isfinite(track_radius) else speed**2 / track_radius
         c, s = math.cos(cant), math.sin(cant)
-        rails = rail_geometry(centre_offset=track.centre_offset, lower_rail_height=track.h,
-                              half_gauge=0.0, cant=cant)
-        gam = gamma_matrix(KIND_LOAD, rails)
+        gam = self._gamma(cant)
         load_row = -((g_load * c + a_c * s) * gam[0] + (a_c * c - g_load * s) * gam[1])
-        coef = np.linalg.lstsq(self._basis.T, load_row, rcond=None)[0]
+        coef = self._coef_of @ load_row  # the load row in the basis (least squares)
         sel = slice(0, steps * stride + 1, stride)
         fT = _contract(coef, self._F[:, :, sel])
         loads2 = _contract(coef * arc_rate**2, self._F2[:, :, sel])
