@@ -65,6 +65,19 @@ def test_the_closed_form_butterworth_is_scipys(fc):
         assert np.abs(ours - ref).max() <= 1e-14 * np.abs(ref).max(), fs
 
 
+@pytest.mark.parametrize("shape", [(700,), (700, 3), (2000, 24)])
+def test_the_zero_phase_filter_is_scipys_sosfiltfilt(shape):
+    """``_sosfiltfilt`` against scipy.signal.sosfiltfilt(sos, x, axis=0): the same padding,
+    initial states and passes, to round-off (1e-13 of the largest output)."""
+    from scipy.signal import sosfiltfilt
+
+    x = np.random.default_rng(5).normal(size=shape).cumsum(axis=0)
+    for fs in (100.0, 480.0, 2000.0):
+        sos = ec._butterworth(40.0, fs)
+        ref = sosfiltfilt(sos, x, axis=0)
+        assert np.abs(ec._sosfiltfilt(sos, x) - ref).max() <= 1e-13 * np.abs(ref).max()
+
+
 def test_vertical_bending_modes_of_the_table1_bridge(section):
     """f1 = pi/(2 L^2) sqrt(EI/mu) (20 Hermite elements: 1e-3), f3 = 9 f1; the lateral and
     torsional modes in between are not counted."""

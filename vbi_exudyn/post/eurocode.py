@@ -218,8 +218,6 @@ def lowpass_up_to(x: np.ndarray, t: np.ndarray, f_max: float) -> np.ndarray:
     """``x`` (n_t, ...) sampled at ``t`` [s], with frequencies up to ``f_max`` [Hz] kept (module
     docstring: zero-phase Butterworth, pass band to f_max).  Returned unfiltered when the
     samples are too few or too coarse for the filter (its cut-off at or above Nyquist)."""
-    from scipy.signal import sosfiltfilt
-
     from vbi_exudyn.post.signal import filterable
 
     x = np.asarray(x, dtype=float)
@@ -229,7 +227,33 @@ def lowpass_up_to(x: np.ndarray, t: np.ndarray, f_max: float) -> np.ndarray:
     fc = filter_cutoff(f_max)
     if fc >= 0.5 * fs:
         return x
-    return sosfiltfilt(_butterworth(fc, fs), x, axis=0)
+    return _sosfiltfilt(_butterworth(fc, fs), x)
+
+
+def _sosfiltfilt(sos: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``scipy.signal.sosfiltfilt(sos, x, axis=0)`` (its default odd padding of 3 (2 n_s + 1)
+    samples, each section started in its steady state, forward then back) with the steady
+    states in closed form: for a section (b, a), a_0 = 1, in transposed direct form II under a
+    unit input, z_1 = b_2 - a_2 g and z_0 = b_1 + b_2 - (a_1 + a_2) g with g = sum b / sum a,
+    each section's scaled by the gains of those before it (``sosfilt_zi``; its linear solves
+    per section were most of a crossing's filtering time).  Equal to scipy's to round-off
+    (tested)."""
+    from scipy.signal import sosfilt
+
+    n_s = len(sos)
+    edge = 3 * (2 * n_s + 1 - min(int((sos[:, 2] == 0).sum()), int((sos[:, 5] == 0).sum())))
+    if x.shape[0] <= edge:
+        raise ValueError(f"`x`: {x.shape[0]} samples; the zero-phase filter needs more than "
+                         f"{edge} (its padding)")
+    ext = np.concatenate((2.0 * x[:1] - x[edge:0:-1], x, 2.0 * x[-1:] - x[-2:-(edge + 2):-1]))
+    b, a = sos[:, :3], sos[:, 3:]
+    g = b.sum(axis=1) / a.sum(axis=1)
+    zi = np.column_stack([b[:, 1] + b[:, 2] - (a[:, 1] + a[:, 2]) * g, b[:, 2] - a[:, 2] * g])
+    zi *= np.concatenate([[1.0], np.cumprod(g)[:-1]])[:, None]
+    zi = zi.reshape((n_s, 2) + (1,) * (x.ndim - 1))
+    y, _ = sosfilt(sos, ext, axis=0, zi=zi * ext[:1])
+    y, _ = sosfilt(sos, y[::-1], axis=0, zi=zi * y[-1:])
+    return y[::-1][edge:-edge]
 
 
 @functools.lru_cache(maxsize=64)
