@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 import pytest
+import scipy.linalg as sla
 from scipy.signal import lsim
 
 from vbi_exudyn import (
@@ -75,6 +76,27 @@ def test_the_recurrence_is_lsim_with_linear_interpolation():
         acc = f[:, m] - d[m] * x[:, 1] - w[m] ** 2 * x[:, 0]
         assert np.abs(q[:, m] - y).max() <= EXACT * np.abs(y).max()
         assert np.abs(a[:, m] - acc).max() <= EXACT * np.abs(acc).max()
+
+
+#: [-] the closed-form recurrence against the matrix exponential of Van Loan's augmented
+#: system, relative to each matrix's largest entry: the closed form cancels in A^-1 (E - I) for
+#: a slow mode (relative round-off ~ eps / (w h)^2; measured 2.2e-12 at w h = 3e-4)
+CLOSED_FORM = 1e-10
+
+
+@pytest.mark.parametrize("h", [1e-4, 2e-3, 0.1])
+def test_the_closed_form_recurrence_is_van_loans_exponential(h):
+    w = np.concatenate([2 * np.pi * np.geomspace(0.5, 300.0, 25), [10.0, 10.0, 10.0]])
+    # light damping, then critical (d = 2 w), nearly critical and overdamped
+    d = np.concatenate([0.04 * w[:25], [20.0, 19.999999, 40.0]])
+    rec = ml.exact_recurrence(w, d, h)
+    for m in range(w.size):
+        aug = np.zeros((4, 4))
+        aug[0, 1], aug[1, 0], aug[1, 1], aug[1, 2], aug[2, 3] = 1.0, -w[m] ** 2, -d[m], 1.0, 1.0
+        X = sla.expm(aug * h)
+        E, Gf, Gs = X[:2, :2], X[:2, 2], X[:2, 3]
+        for got, want in ((rec.E[m], E), (rec.G0[m], Gf - Gs / h), (rec.G1[m], Gs / h)):
+            assert np.abs(got - want).max() <= CLOSED_FORM * np.abs(want).max()
 
 
 @pytest.mark.parametrize("wh", [0.05, 0.5, 2.0])

@@ -21,8 +21,11 @@ piecewise-linear force; no finite-element system is solved per step (docs/en1991
    q'' + d_m q' + w_m^2 q = f_m(t), with f linear between the steps t_k, t_{k+1} = t_k + h, has
    x_{k+1} = E x_k + G0 f_k + G1 f_{k+1} (x = [q, q']) with E = exp(A h) and G0, G1 the
    integrals of the exponential against the two hat functions -- exact, whatever w h.  They are
-   read off one matrix exponential of the augmented system (Van Loan 1978, IEEE TAC 23(3)):
-   exp([[A, b, 0], [0, 0, 1], [0, 0, 0]] h).  The recurrence is an IIR filter of the force
+   closed forms of the 2 x 2 system (``exact_recurrence``: E from the modal eigenvalues, G0 and G1
+   by A^-1 from the step and ramp responses; equal to the matrix exponential of Van Loan's
+   augmented system, Van Loan 1978, IEEE TAC 23(3), to round-off, tested), elementwise over
+   the modes: no BLAS call, whose threads made the exponential of 134 small matrices 10-100
+   times slower on a busy host.  The recurrence is an IIR filter of the force
    samples (``scipy.signal.lfilter``, one call per mode, no Python loop over steps).  The only
    approximation is the linear interpolation of f between samples: |f - f_lin| <= h^2 / 8
    max|f''| with f'' = v^2 d^2(phi_m row)/ds^2 P (docs/en1991_check.md bounds its effect).
@@ -56,7 +59,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 import scipy.sparse as sp
 from scipy.signal import lfilter
 
@@ -126,21 +128,43 @@ class Recurrence:
 
 def exact_recurrence(omega: np.ndarray, damping: np.ndarray, h: float) -> Recurrence:
     """The exact recurrence of modes ``omega`` [rad/s] with damping ``damping`` = 2 zeta w
-    [1/s] over steps of ``h`` [s] (Nigam & Jennings 1969), from the exponential of the
-    augmented system [[A, b, 0], [0, 0, 1], [0, 0, 0]] (Van Loan 1978): its columns 3 and 4
-    are the responses to f and to f' = (f_{k+1} - f_k) / h held over the step."""
+    [1/s] over steps of ``h`` [s] (Nigam & Jennings 1969), in closed form per mode.
+
+    With A = [[0, 1], [-w^2, -d]], a = d / 2 and w_d = sqrt(w^2 - a^2) (imaginary when the
+    mode is overdamped):
+
+        E = exp(A h) = e^(-a h) [C I + S (A + a I)],  C = cos(w_d h),  S = sin(w_d h) / w_d,
+        Gf = A^-1 (E - I) b,        the response to a force held at 1 over the step,
+        Gs = A^-1 (Gf - h b),       the response to the ramp f = t over the step,
+
+    b = [0, 1], A^-1 = [[-d, -1], [w^2, 0]] / w^2; G0 = Gf - Gs / h, G1 = Gs / h.  E - I is
+    formed from expm1 and C - 1 = -2 sin^2(w_d h / 2) so that a slow mode keeps its digits."""
     w2 = np.asarray(omega, dtype=float) ** 2
     d = np.asarray(damping, dtype=float)
     if not h > 0.0:
         raise ValueError(f"`h` = {h!r}: give a positive step [s]")
-    n = w2.size
-    M = np.zeros((n, 4, 4))
-    M[:, 0, 1] = 1.0
-    M[:, 1, 0], M[:, 1, 1] = -w2, -d
-    M[:, 1, 2] = 1.0  # b: the force drives q''
-    M[:, 2, 3] = 1.0  # f' drives f
-    X = sla.expm(M * h)
-    E, Gf, Gs = X[:, :2, :2], X[:, :2, 2], X[:, :2, 3]
+    a = 0.5 * d
+    wd = np.sqrt((w2 - a * a).astype(complex))
+    x = wd * h
+    c = np.cos(x).real
+    c_minus_1 = (-2.0 * np.sin(0.5 * x) ** 2).real
+    safe = np.where(wd == 0.0, 1.0, wd)
+    s_over = np.where(wd == 0.0, h, np.sin(x) / safe).real  # sin(w_d h) / w_d -> h
+    decay = np.exp(-a * h)
+    decay_m1 = np.expm1(-a * h)
+    e12 = decay * s_over
+    E = np.empty((w2.size, 2, 2))
+    E[:, 0, 0] = decay * (c + a * s_over)
+    E[:, 0, 1] = e12
+    E[:, 1, 0] = -w2 * e12
+    E[:, 1, 1] = decay * (c - a * s_over)
+    e22_minus_1 = decay_m1 * c + c_minus_1 - decay * a * s_over
+    gf_q = (-d * e12 - e22_minus_1) / w2
+    gf_v = e12
+    gs_q = (-d * gf_q - (gf_v - h)) / w2
+    gs_v = gf_q
+    Gf = np.column_stack([gf_q, gf_v])
+    Gs = np.column_stack([gs_q, gs_v])
     return Recurrence(E=E, G0=Gf - Gs / h, G1=Gs / h, omega2=w2, damping=d, h=float(h))
 
 
