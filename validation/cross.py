@@ -242,6 +242,10 @@ class Case:
     #: [-] Exudyn's bridge when it is not the default of the case: "beam" = Exudyn's own beam
     #: elements (solvers/exudyn_beam.py), which share nothing with the package's FE
     bridge_model: str = ""
+    #: [-] the lateral contact: False = the paper's tangential constraint, True = creep forces
+    #: (``CreepContact()``, both formulations, CREEP_GRID); with ``excited`` the rail
+    #: irregularities only (the hunting emerges: ``Scenario.creep`` refuses a prescribed one)
+    creep: bool = False
 
     @property
     def id(self) -> str:
@@ -252,7 +256,9 @@ class Case:
         tail = "-excited" if self.excited else ""
         law = "" if self.contact == "rigid" else f"-{self.contact}"
         model = f"-{self.bridge_model}" if self.bridge_model else ""
-        return f"{geo}{span}-{self.vehicles}car-{self.speed_kmh:.0f}kmh-{cant}{tail}{law}{model}"
+        creep = "-creep" if self.creep else ""
+        return (f"{geo}{span}-{self.vehicles}car-{self.speed_kmh:.0f}kmh-{cant}{tail}{law}{model}"
+                f"{creep}")
 
     @property
     def contact_cutoff_hz(self) -> float | None:
@@ -410,8 +416,19 @@ BEAM_GRID = [Case(radius=math.inf, vehicles=1, speed_kmh=300.0, cant=0.0, bridge
                   bridge_model="beam"),
              Case(radius=10000.0, vehicles=3, speed_kmh=100.0, cant=0.0, bridge_model="beam")]
 GRID = GRID + BEAM_GRID
-#: every case over every contact law (the beam-bridge cases under the paper's rigid contact)
-CONTACT_GRID = GRID + HERTZ_GRID + LINEARISED_GRID
+#: creep (``CreepContact()`` in both formulations, Scenario.creep): the grid's curved cases of
+#: one car at 300 km/h, smooth and excited (irregularities only: the hunting emerges), both
+#: cants, under rigid contact; and the straight excited case (the lateral forces then come from
+#: the alignment alone)
+CREEP_GRID = ([Case(radius=radius, vehicles=1, speed_kmh=300.0, cant=cant, excited=excited,
+                    creep=True)
+               for radius in (2500.0, 10000.0) for cant in (0.0, "balanced")
+               for excited in (False, True)]
+              + [Case(radius=math.inf, vehicles=1, speed_kmh=300.0, cant=0.0, excited=True,
+                      creep=True)])
+#: every case over every contact law (the beam-bridge cases under the paper's rigid contact),
+#: and the creep cases
+CONTACT_GRID = GRID + HERTZ_GRID + LINEARISED_GRID + CREEP_GRID
 #: the beam cases outside a tolerance, measured (one run each, 80 / 40 elements; docs/
 #: exudyn_formulation.md "The beam bridge").  Not modelling differences whose cause is shown,
 #: as LARGE_ROLL: open findings, kept visible as strict expected failures (a pass means a
@@ -463,6 +480,11 @@ def scenario(case: Case, *, fast: bool):
     train = car if case.vehicles == 1 else Train.uniform(car, case.vehicles)
     excitations = ({"irregularities": Irregularities(seed=PROFILE_SEED),
                     "hunting": Hunting(seed=HUNTING_SEED)} if case.excited else {})
+    if case.creep:
+        from vbi_exudyn.specs.creep import CreepContact
+
+        excitations.pop("hunting", None)
+        excitations["creep"] = CreepContact()
     if case.contact != "rigid":
         excitations["contact"] = HertzContact(linearised=case.contact == "linearised")
     bridge, v = _bridge(case, fast=fast), kmh(case.speed_kmh)
@@ -640,6 +662,7 @@ __all__ = ["BEAM_GRID", "BEAM_START_SKIP", "CONTACT_FILTER_HZ", "DECK_ACCELERATI
            "DECK_ACCELERATION_TOLERANCE", "DECK_RADIAL_FLOOR",
            "DT", "EXCITED_START_SKIP", "GRID", "KNOWN_DIFFERENCES",
            "LATERAL_ACCELERATION_SCALE", "QUICK", "HERTZ_GRID", "LINEARISED_GRID", "CONTACT_GRID",
+           "CREEP_GRID",
            "CONTACT_LAWS", "REFUSED",
            "START_SKIP", "TOLERANCES", "Case",
            "CrossRun", "CrossValidationError", "case_named", "check", "differences", "run", "scenario",

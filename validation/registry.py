@@ -664,9 +664,14 @@ def _cross_description(case) -> tuple[str, str, str]:
     law = {"rigid": "rigid contact (the paper's)",
            "hertz": "elastic Hertz contact (HertzContact())",
            "linearised": "linearised Hertz contact (HertzContact(linearised=True))"}[case.contact]
+    if case.creep:
+        law += ("; creep forces instead of the tangential constraint (CreepContact(): Kalker, "
+                "Shen-Hedrick-Elkins, the cone's normal force, flange), wheelset yaw a DOF")
+    rails = (("irregularities (the hunting emerges)" if case.creep else
+              "irregularities + hunting") if case.excited else "smooth track")
     source = (f"cross-validation grid (validation/cross.py): Exudyn vs condensation, {case.vehicles} "
               f"car(s), {case.speed_kmh:g} km/h, {bridge}, "
-              f"{'irregularities + hunting' if case.excited else 'smooth track'}, {law}, "
+              f"{rails}, {law}, "
               f"{case.duration:g} s window, dt = {cross.DT:g} s")
     lateral = "its own peak" if case.excited else f"{cross.LATERAL_ACCELERATION_SCALE:.2f} m/s^2"
     skip = case.start_skip

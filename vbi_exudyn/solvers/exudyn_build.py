@@ -35,11 +35,15 @@ from vbi_exudyn.solvers.exudyn_beam import (
     add_beam_bridge,
     beam_rayleigh,
 )
+from vbi_exudyn.solvers.exudyn_creep import SLIP_ROWS, AxleCreep, rail_speeds
 from vbi_exudyn.solvers.exudyn_parts import (
+    CREEP_WHEELSET,
     TIE_AXES,
+    WHEELSET,
     BodyDef,
     RailRows,
     contact_points,
+    ep_from_matrix,
     vehicle_def,
 )
 from vbi_exudyn.specs.excitation import klingel_wavelength
@@ -49,6 +53,14 @@ from vbi_exudyn.specs.excitation import klingel_wavelength
 #: the weight's overturning moment) is not overdamped into a slow creep, which a rate of 8/s
 #: did (4 s left 10 % of the roll transient)
 RELAXATION_RATE = 3.0
+#: [-] creep wheelsets (exudyn_creep.py): their relaxation dampers' lateral and yaw damping as a
+#: multiple of the creep forces' own at the nominal load (2 f22 / V lateral, 2 f11 l_a^2 / V
+#: yaw).  A soft primary yaw stiffness puts the kinematic mode's critical speed below the run's
+#: (measured, Zhai's car with k_x = 1e5 N/m at 60 km/h on R = 2500 m: a limit cycle with the
+#: flanges after 20 s of pre-run); dampers as strong as the creep remove its negative damping,
+#: and like every relaxation damper they act on the motion relative to the track frame only,
+#: so the equilibrium they settle to is the curving position itself
+CREEP_RELAXATION_FACTOR = 1.0
 #: [kg], [kg m^2] the prescribed turntable body (its inertia only loads its own driving constraint)
 TURNTABLE_MASS = 1.0
 
@@ -131,9 +143,14 @@ class Axle:
     lam_ltg: np.ndarray  #: (n_c,) system AE indices of the connector's multipliers
     x_ltg: np.ndarray  #: (3 n_c,) system ODE2 indices of the contact point nodes
     out: int  #: column of the contact-force output (running order)
-    #: elastic contact: (row, column) of each gap coordinate's coefficient in the wheel-side
-    #: rows X0, after the 3 n_c point columns (exudyn_contact.host_nodes); () for rigid contact
+    #: elastic contact and creep: (row, column) of each gap or slip coordinate's coefficient
+    #: in the wheel-side rows X0, after the 3 n_c point columns (exudyn_contact.host_nodes,
+    #: then the creep rows' slips); () for rigid contact without creep
     gap_columns: tuple[tuple[int, int], ...] = ()
+    #: creep: the axle's law (exudyn_creep.AxleCreep); None = the paper's tangential row
+    creep: AxleCreep | None = None
+    #: creep: (4,) system ODE2 indices of its slip coordinates (exudyn_creep.SLIP_ROWS order)
+    slip_ltg: np.ndarray | None = None
 
     @property
     def n_c(self) -> int:
@@ -299,6 +316,8 @@ class _AxleItems:
     point_nodes: list
     out: int
     gap_columns: list
+    creep: AxleCreep | None = None
+    slip_node: int | None = None
 
 
 class _Builder:
@@ -349,7 +368,8 @@ class _Builder:
         self.n_out = 0
         for i, (spec, front) in enumerate(zip(scenario.train.vehicles,
                                               scenario.train.front_offsets, strict=True)):
-            self._vehicle(i, spec, vehicle_def(spec), scenario.front_start + front, marker)
+            self._vehicle(i, spec, vehicle_def(spec, creep=scenario.creep is not None),
+                          scenario.front_start + front, marker)
         mbs.Assemble()
         sd = mbs.systemData
 
@@ -377,7 +397,8 @@ class _Builder:
                 lateral_load=a.lateral_load, connector=a.connector,
                 lam_ltg=np.asarray(sd.GetObjectLTGAE(a.connector), dtype=int),
                 x_ltg=ode2(a.point_nodes), out=a.out,
-                gap_columns=tuple((int(r), int(c)) for r, c in a.gap_columns)))
+                gap_columns=tuple((int(r), int(c)) for r, c in a.gap_columns),
+                creep=a.creep, slip_ltg=None if a.slip_node is None else ode2([a.slip_node])))
         self.system = ExudynSystem(
             exu=exu, SC=SC, mbs=mbs, fe=fe, track=self.track,
             rows=BeamRows(beam.mesh) if beam is not None else RailRows(fe, phi),
@@ -465,6 +486,7 @@ class _Builder:
                                    lateral=mass * (a_c * c_ - g_eff * s_), out=self.n_out))
             self.n_out += 1
         names = {}
+        share = spec.total_mass / len(vd.contacts) if vd.contacts else 0.0
         for b in vd.bodies:
             s0 = s_front + b.offset
             A0 = tr.frame(s0)
@@ -487,11 +509,15 @@ class _Builder:
             tie = mbs.AddObject(ii.ObjectJointGeneric(markerNumbers=[m0, m1],
                                                       constrainedAxes=TIE_AXES[b.kind]))
             self.bodies.append((i, b, node, r0, A0, tie))
-            if b.kind != "wheelset":
+            if b.kind != WHEELSET:
                 c_t, c_r = RELAXATION_RATE * b.mass, RELAXATION_RATE * np.asarray(b.inertia)
+                damping = np.array([c_t, c_t, c_t, *c_r])
+                if b.kind == CREEP_WHEELSET:
+                    damping[[2, 4]] = np.maximum(damping[[2, 4]],
+                                                 self._creep_relaxation(spec, share))
                 self.relax.append(mbs.AddObject(ii.ObjectConnectorRigidBodySpringDamper(
                     markerNumbers=[m0, m1], stiffness=np.zeros((6, 6)),
-                    damping=np.diag([c_t, c_t, c_t, *c_r]))))
+                    damping=np.diag(damping))))
         for sp in vd.springs:
             (ba, _), (bb, _) = names[sp.body_a], names[sp.body_b]
             ma = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=ba, localPosition=list(sp.point_a)))
@@ -499,7 +525,6 @@ class _Builder:
             mbs.AddObject(ii.ObjectConnectorRigidBodySpringDamper(
                 markerNumbers=[ma, mb], stiffness=np.diag([*sp.stiffness, 0.0, 0.0, 0.0]),
                 damping=np.diag([*sp.damping, 0.0, 0.0, 0.0])))
-        share = spec.total_mass / len(vd.contacts) if vd.contacts else 0.0
         for c in vd.contacts:
             bnum, body_index = names[c.body]
             _, _, _, r0, A0, _ = self.bodies[body_index]
@@ -520,6 +545,12 @@ class _Builder:
                 x_ref.append(x0)
             host_list, gap_cols = exudyn_contact.host_nodes(
                 self.gaps, c.kind, [p[2] for p in pts], c.wheel_radius, pnodes)
+            creep = slip = None
+            if c.creep:
+                creep, slip = self._creep(c, pts, body_index, share)
+                width = 3 * len(pnodes) + len(gap_cols)
+                gap_cols = list(gap_cols) + [(row, width + k) for k, row in enumerate(SLIP_ROWS)]
+                host_list = list(host_list) + [slip]
             host = mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=host_list))
             mh = mbs.AddMarker(ii.MarkerObjectODE2Coordinates(objectNumber=host))
             n_c = len(pts)
@@ -534,8 +565,37 @@ class _Builder:
                 x_ref=np.concatenate(x_ref), half_gauge=c.half_gauge, wheel_radius=c.wheel_radius,
                 mass=share, lateral_load=0.0 if c.kind == "3d" else share * (a_c * c_ - g_eff * s_),
                 connector=conn, point_nodes=pnodes,
-                out=self.n_out, gap_columns=gap_cols))
+                out=self.n_out, gap_columns=gap_cols, creep=creep, slip_node=slip))
             self.n_out += 1
+
+    def _creep_relaxation(self, spec, share: float) -> np.ndarray:
+        """[N s/m], [N m s] a creep wheelset's relaxation damping, lateral and yaw
+        (CREEP_RELAXATION_FACTOR): the creep's own at the nominal wheel load."""
+        sc = self.sc
+        f = sc.creep.coefficients(0.5 * share * sc.g, spec.wheel_radius)
+        v = float(sc.speed)
+        return CREEP_RELAXATION_FACTOR * np.array([2.0 * f.f22 / v,
+                                                   2.0 * f.f11 * spec.half_gauge**2 / v])
+
+    def _creep(self, c, pts, body_index: int, share: float) -> tuple[AxleCreep, int]:
+        """An axle's creep law (exudyn_creep.py): its slip node (4 massless coordinates) and the
+        ObjectGenericODE2 over [wheelset node, slip node] whose user function is the law."""
+        ii, mbs, sc, tr = self.ii, self.mbs, self.sc, self.track
+        _, _, node, _, A0, _ = self.bodies[body_index]
+        n_slip = len(SLIP_ROWS)
+        slip = mbs.AddNode(ii.NodeGenericODE2(
+            numberOfODE2Coordinates=n_slip, referenceCoordinates=[0.0] * n_slip,
+            initialCoordinates=[0.0] * n_slip, initialCoordinates_t=[0.0] * n_slip))
+        rails_z = np.array([pts[row][1][1] for row in (0, 1)])  # right, left rail heads
+        law = AxleCreep(sc.creep, ep_reference=ep_from_matrix(A0), half_gauge=c.half_gauge,
+                        wheel_radius=c.wheel_radius, speed=float(sc.speed),
+                        rail_speeds=rail_speeds(tr.arc_rate, tr.radius, rails_z),
+                        nominal_load=0.5 * share * (self.g if self.g > 0.0 else sc.g))
+        n = 7 + n_slip
+        mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=[node, slip],
+                                           massMatrix=_container(self.exu, np.zeros((n, n))),
+                                           forceUserFunction=law.user_function()))
+        return law, slip
 
 
 __all__ = ["Axle", "Body", "BridgeItems", "ExudynSystem", "Load", "build_system",

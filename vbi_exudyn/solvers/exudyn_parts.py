@@ -87,16 +87,20 @@ class RailRows:
 #: body kinds: which relative motions (in its track frame) the body keeps free
 FREE = "free"  #: car body, bogie: all but the tangential position (5 DOFs)
 WHEELSET = "wheelset"  #: vertical, lateral, roll (yaw and spin follow the track)
+#: with creep (Scenario.creep): vertical, lateral, roll and yaw (the spin follows the track)
+CREEP_WHEELSET = "creep wheelset"
 LUMPED = "lumped"  #: normal translation only (sprung mass, wheels of 2D vehicles)
 PITCHING = "pitching"  #: normal translation and pitch (half-car body)
 
 #: constrained axes of the tie to the track frame [x, y, z, rx, ry, rz] per kind
 TIE_AXES = {FREE: [1, 0, 0, 0, 0, 0], WHEELSET: [1, 0, 0, 0, 1, 1],
+            CREEP_WHEELSET: [1, 0, 0, 0, 0, 1],
             LUMPED: [1, 0, 1, 1, 1, 1], PITCHING: [1, 0, 1, 1, 1, 0]}
 #: reported DOFs per kind, names and how to read them from (p (3,), alpha (3,)) = relative
 #: translation (x, y, z) and rotation vector (roll x, yaw y, pitch z) in the track frame
 KIND_DOFS = {FREE: (("y", 0, 1), ("z", 0, 2), ("psi", 1, 1), ("phi", 1, 0), ("theta", 1, 2)),
              WHEELSET: (("y", 0, 1), ("z", 0, 2), ("phi", 1, 0)),
+             CREEP_WHEELSET: (("y", 0, 1), ("z", 0, 2), ("phi", 1, 0), ("psi", 1, 1)),
              LUMPED: (("y", 0, 1),), PITCHING: (("y", 0, 1), ("theta", 1, 2))}
 
 #: [-] a body without mass (massless wheel of a SprungMass) gets this fraction of the vehicle
@@ -120,13 +124,15 @@ class BodyDef:
 
 @dataclass(frozen=True)
 class ContactDef:
-    """Wheel-rail contacts of one axle: "3d" (right, left, tangential) or "vertical" (one)."""
+    """Wheel-rail contacts of one axle: "3d" (right, left, tangential) or "vertical" (one);
+    ``creep``: a 3D axle whose lateral contact is creep forces (exudyn_creep.py)."""
 
     body: str
     kind: str
     offset: float
     half_gauge: float
     wheel_radius: float
+    creep: bool = False
 
 
 @dataclass
@@ -144,10 +150,11 @@ class VehicleDef:
         return tuple(f"{b.name}.{d[0]}" for b in self.bodies for d in KIND_DOFS[b.kind])
 
 
-def vehicle_def(spec) -> VehicleDef:
-    """Bodies, springs and contacts of a vehicle spec (the Car3D's own suspension list)."""
+def vehicle_def(spec, *, creep: bool = False) -> VehicleDef:
+    """Bodies, springs and contacts of a vehicle spec (the Car3D's own suspension list);
+    ``creep``: its wheelsets yaw and its axles carry creep rows (``Scenario.creep``)."""
     if isinstance(spec, Car3D):
-        return _car3d_def(spec)
+        return _car3d_def(spec, creep=creep)
     if isinstance(spec, SprungMass):
         return _sprung_mass_def(spec)
     if isinstance(spec, HalfCar):
@@ -159,7 +166,7 @@ def vehicle_def(spec) -> VehicleDef:
                     "give a MovingForce, SprungMass, HalfCar or Car3D")
 
 
-def _car3d_def(spec: Car3D) -> VehicleDef:
+def _car3d_def(spec: Car3D, *, creep: bool = False) -> VehicleDef:
     layout = spec.body_layout()
     vd = VehicleDef(spec=spec, springs=list(spec.suspension()))
     for name, (off, h) in layout.items():
@@ -167,6 +174,13 @@ def _car3d_def(spec: Car3D) -> VehicleDef:
             vd.bodies.append(BodyDef(name, FREE, spec.car_mass, spec.car_inertia, off, h))
         elif name.startswith("bogie"):
             vd.bodies.append(BodyDef(name, FREE, spec.bogie_mass, spec.bogie_inertia, off, h))
+        elif creep:
+            # the yaw is a DOF with its own inertia; the spin stays tied (pitch = roll inertia)
+            j = spec.wheelset_roll_inertia
+            vd.bodies.append(BodyDef(name, CREEP_WHEELSET, spec.wheelset_mass,
+                                     (j, spec.wheelset_yaw_inertia, j), off, h))
+            vd.contacts.append(ContactDef(name, "3d", off, spec.half_gauge, spec.wheel_radius,
+                                          creep=True))
         else:
             # yaw and pitch are constrained: equal values make the Omega^2 roll term vanish
             # (I_yaw - I_pitch = 0), as in the paper's wheelset; they only load the tie.
@@ -217,12 +231,17 @@ def _half_car_def(spec: HalfCar) -> VehicleDef:
 def contact_points(c: ContactDef, *, centre_offset: float, rail_height: float, cant: float
                    ) -> list[tuple[np.ndarray, tuple[float, float], int]]:
     """Contacts of an axle: (point on the wheel body relative to its CG (3,), rail (y_r, z_r)
-    in the deck section, direction 1 = track normal n / 2 = in-plane lateral t)."""
+    in the deck section, direction 0 = track tangent / 1 = track normal n / 2 = in-plane
+    lateral t)."""
     rails = rail_geometry(centre_offset=centre_offset, lower_rail_height=rail_height,
                           half_gauge=c.half_gauge, cant=cant)
     if c.kind == "vertical":
         return [(np.zeros(3), rails.centre, 1)]
     la, rw = c.half_gauge, c.wheel_radius
+    if c.creep:  # exudyn_creep.CREEP_ROW_DIRECTIONS: each wheel's normal, then its force rows
+        right, left = np.array([0.0, -rw, la]), np.array([0.0, -rw, -la])
+        return [(right, rails.right, 1), (left, rails.left, 1), (right, rails.right, 0),
+                (right, rails.right, 2), (left, rails.left, 0), (left, rails.left, 2)]
     return [(np.array([0.0, -rw, la]), rails.right, 1),
             (np.array([0.0, -rw, -la]), rails.left, 1),
             (np.array([0.0, -rw, 0.0]), rails.centre, 2)]

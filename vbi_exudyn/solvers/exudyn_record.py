@@ -26,6 +26,7 @@ from vbi_exudyn.post.contact import contact_state
 from vbi_exudyn.results import BRIDGE_QUANTITIES, Result, RunStats
 from vbi_exudyn.solvers.base import Progress
 from vbi_exudyn.solvers.exudyn_build import ExudynSystem, turntable_motions
+from vbi_exudyn.solvers.exudyn_creep import LATERAL_ROWS, SLIP_COEFFICIENT, SLIP_ROWS
 from vbi_exudyn.solvers.exudyn_parts import KIND_DOFS, ep_from_matrix, ep_G, ep_matrix
 from vbi_exudyn.solvers.exudyn_rows import RowWriter
 from vbi_exudyn.solvers.recording import (
@@ -80,6 +81,9 @@ class Recorder:
         self.acc_out = np.zeros((n_out, rec.n_p, rec.n_q))
         self.body_out = np.zeros((n_out, n_b, 3, 7))
         self.f_out = np.zeros((n_out, system.n_wheels, 3))
+        #: creep: each rail's lateral force on its wheel (right, left) along +Z^t [N]
+        self.creep = any(ax.creep is not None for ax in system.axles)
+        self.wl_out = np.zeros((n_out, system.n_wheels if self.creep else 0, 2))
         for ld in system.loads:  # a moving force's contact forces are its prescribed load
             self.f_out[:, ld.out, :2] = 0.5 * ld.normal
             self.f_out[:, ld.out, 2] = ld.lateral
@@ -136,8 +140,18 @@ class Recorder:
             la = lam[b.lam_ltg]  # (g, n_c)
             x = q[b.x_ltg].reshape(b.x_ref.shape) + b.x_ref  # contact points (g, n_c, 3)
             g = np.einsum("gij,gij->gi", b.D, x) + b.off - b.X1 @ qB
+            if b.creep is not None:  # the force rows hold with their slip coordinates
+                slip = np.stack([q[ax.slip_ltg] for ax in b.axles])
+                g[:, list(SLIP_ROWS)] += SLIP_COEFFICIENT * slip
             res = max(res, float(np.abs(g).max()))
-            if b.kind == "3d":
+            if b.creep is not None:
+                # the normal rows, and the rails' lateral forces on both wheels summed: the
+                # paper's tangential resultant (exudyn_creep.py)
+                lateral = la[:, list(LATERAL_ROWS)]
+                self.f_out[j, b.out, :2] = la[:, :2]
+                self.f_out[j, b.out, 2] = lateral.sum(axis=1)
+                self.wl_out[j, b.out] = lateral
+            elif b.kind == "3d":
                 self.f_out[j, b.out] = la
             else:
                 self.f_out[j, b.out, :2] = 0.5 * la
@@ -235,7 +249,9 @@ class Recorder:
                                 else system.bridge.frequencies[:FREQUENCIES_REPORTED].copy()),
             axle_mass=np.array([a.mass for a in wheels]),
             bridge_acceleration=acceleration_dict(self.acc_out[sl]),
-            contact_state=contact_state(self.f_out[sl], self.static_forces))
+            contact_state=contact_state(self.f_out[sl], self.static_forces),
+            **({"wheel_lateral_forces": self.wl_out[sl]}
+               if self.creep and "wheel_lateral_forces" in Result.__dataclass_fields__ else {}))
 
 
 __all__ = ["TIE_LATERAL", "Recorder"]

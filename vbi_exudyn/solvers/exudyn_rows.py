@@ -26,6 +26,7 @@ from vbi_exudyn.assembly.profile_table import ProfileTable
 from vbi_exudyn.solvers import exudyn_contact
 from vbi_exudyn.solvers.base import TimeGrid
 from vbi_exudyn.solvers.exudyn_build import Axle, ExudynSystem
+from vbi_exudyn.solvers.exudyn_creep import CREEP_ROW_DIRECTIONS
 from vbi_exudyn.specs.excitation import (
     ALIGNMENT,
     ELEVATION,
@@ -62,6 +63,8 @@ class Phase:
 
 #: the damped pre-run: rigid track, the rails as they lie at t = 0, Jacobian every step
 PRE_RUN = Phase(bridge=False, excitation_time=0.0, jacobian_interval=1)
+#: the profile component of a row that follows none (a creep axle's longitudinal rows)
+NO_PROFILE = -1
 
 
 def crossing(jacobian_interval: int) -> Phase:
@@ -75,6 +78,11 @@ def _row_components(kind: str, dir_cols: np.ndarray) -> np.ndarray:
     the lateral; a planar wheel's one normal row at the track centre)."""
     if kind == KIND_3D and list(dir_cols) == [1, 1, 2]:
         return np.array([ELEVATION, ELEVATION_LEFT, ALIGNMENT])
+    if kind == KIND_3D and tuple(dir_cols) == CREEP_ROW_DIRECTIONS:
+        # each wheel's normal, longitudinal and lateral rows (exudyn_creep.py); the wheel on
+        # its rail's elevation and the common alignment, no longitudinal profile
+        return np.array([ELEVATION, ELEVATION_LEFT, NO_PROFILE, ALIGNMENT, NO_PROFILE,
+                         ALIGNMENT])
     if list(dir_cols) == [1]:
         return np.array([ELEVATION_CENTRE])
     raise ValueError(f"contact rows {list(dir_cols)} of a {kind!r} axle: no profile layout")
@@ -93,6 +101,8 @@ class _AxleBatch:
         #: which rail-profile component (excitation.PROFILE_COMPONENTS) each row follows: the
         #: right / left rail's elevation (normal rows), the alignment, a planar wheel's centre
         self.dir_cols, self.profile_kind = a0.dir_cols, _row_components(a0.kind, a0.dir_cols)
+        #: creep: each axle's law (exudyn_creep.AxleCreep), None without creep
+        self.creep = [ax.creep for ax in axles] if a0.creep is not None else None
         #: 3D wheelsets run on the rail's transitions before and after the deck; planar
         #: single-contact wheels act on the deck only (assembly/rail.py)
         self.on_rail = a0.kind == KIND_3D
@@ -241,6 +251,7 @@ class RowWriter:
         if self.profiles is not None:
             values = self._profile_values(b, s, t) if profile is None else profile  # (4, g)
             r[:] = values[b.profile_kind].T
+            r[:, b.profile_kind == NO_PROFILE] = 0.0
         if self.hunting is not None:
             r[:, lateral] += self._hunting(b.hunt_wavelength, b.hunt_phase, s)[:, None]
         return r
@@ -335,6 +346,8 @@ class RowWriter:
                 set_parameter(conn, "offset", b.off[i] if self.reference is None
                               else b.off[i] + b.X1[i] @ self.reference)
             b.element[:] = e
+            if b.creep is not None:
+                self._creep_step(b, b.offset + v * t, t, phase)
         system = self.system
         if self.loads:
             # the load vector over the FE DOFs (projected on the modes below) or over the
@@ -356,6 +369,34 @@ class RowWriter:
                 f = system.bridge.phi.T @ f
             set_parameter(system.bridge.host, "forceVector", f)
         set_parameter(system.turntable_drive, "offset", system.turntable_offset(t))
+
+    def _creep_step(self, b: _AxleBatch, s: np.ndarray, t: float, phase: Phase) -> None:
+        """The creep laws' data for the step's end (exudyn_creep.AxleCreep): the track frame
+        at each axle (its rows' directions), the alignment's lateral rate V a' under it (zero
+        on the pre-run's frozen rails) and, on the pre-run, the wheels' normal loads of the
+        last step (the static loads where it ends)."""
+        rate = np.zeros(len(s))
+        if self.profiles is not None and phase.excitation_time is None:
+            rate = self.track.arc_rate * self._alignment_slope(b, s, t)
+        lam = np.asarray(self.mbs.systemData.GetAECoordinates())
+        for i, law in enumerate(b.creep):
+            D = b.D[i]
+            law.frame = np.column_stack([D[2], D[0], D[3]])  # tangent, normal, lateral rows
+            law.alignment_rate = float(rate[i])
+            normal = lam[b.lam_ltg[i, :2]]
+            if not phase.bridge:
+                law.set_loads(normal)
+            law.set_normal(normal if normal.any() else law.loads)
+
+    def _alignment_slope(self, b: _AxleBatch, s: np.ndarray, t: float) -> np.ndarray:
+        """[-] (g,) the alignment profile's slope a' under the batch's axles at arcs ``s``:
+        from the batch's table at a grid time (``GRID_TIME_TOLERANCE``), else summed."""
+        table = b.profile_table
+        if table is not None:
+            j = int(round(t / table.dt))
+            if 0 <= j and abs(t - j * table.dt) <= GRID_TIME_TOLERANCE * table.dt:
+                return table.window(j, j + 1)[ALIGNMENT, 1, 0]
+        return self.profiles.component(ALIGNMENT, s)[1]
 
     def pre_step_function(self, phase: Phase):
         """Exudyn's pre-step user function for ``phase``: the rows for the END of the step

@@ -62,6 +62,7 @@ from vbi_exudyn.solvers.base import Solver, SolverOptions, TimeGrid, register_so
 from vbi_exudyn.solvers.exudyn_beam import DEFAULT_BEAM_ELEMENTS_PER_SPAN
 from vbi_exudyn.solvers.exudyn_beam import NEWTON_RELATIVE_TOLERANCE as BEAM_NEWTON_RELATIVE_TOLERANCE
 from vbi_exudyn.solvers.exudyn_build import build_system
+from vbi_exudyn.solvers.exudyn_creep import SLIP_ROWS
 from vbi_exudyn.solvers.exudyn_parts import KIND_DOFS, ep_from_matrix, ep_G, ep_matrix
 from vbi_exudyn.solvers.exudyn_record import Recorder
 from vbi_exudyn.solvers.exudyn_rows import PRE_RUN, RowWriter, crossing
@@ -203,6 +204,11 @@ class ExudynModel:
     """
 
     def __init__(self, scenario, options: ExudynOptions, output) -> None:
+        if scenario.creep is not None and scenario.entry == "sudden":
+            raise ValueError("`Scenario.entry` = 'sudden': with creep the Exudyn formulation "
+                             "starts from the curve's own equilibrium only so far (the straight "
+                             "twin's state carries no slip coordinates); give entry='spiral' or "
+                             "creep=None")
         self.sc, self.opt, self.output = scenario, options, output
         self.system = build_system(scenario, bridge=options.bridge, modes=options.modes,
                                    modal_cutoff_hz=options.modal_cutoff_hz,
@@ -384,6 +390,10 @@ class ExudynModel:
                 gm = np.einsum("ij,ij->i", Dm, x_p - eps * vel) + om
                 return (gp - gm) / (2 * eps)
 
+            # creep: the wheelset follows the normal rows only; its force rows' slips take
+            # the rows' rate (the rail moving under a wheelset at rest laterally: no creep)
+            fit = ax.dir_cols == 1 if ax.creep is not None else np.ones(ax.n_c, dtype=bool)
+
             v_p = q_t[ax.x_ltg].reshape(ax.n_c, 3)
             g_dot = rate(v_p)
             arms = (A @ ax.local_points.T).T  # (n_c, 3) contact points from the CG
@@ -395,7 +405,7 @@ class ExudynModel:
                                  if lin is not None else
                                  rate(np.cross(ang, arms)) - rate(0 * v_p)
                                  for lin, ang in basis])
-            du = np.linalg.lstsq(J, -g_dot, rcond=None)[0]
+            du = np.linalg.lstsq(J[fit], -g_dot[fit], rcond=None)[0]
             dv, dw = np.zeros(3), np.zeros(3)
             for (lin, ang), u in zip(basis, du, strict=True):
                 if lin is not None:
@@ -405,6 +415,9 @@ class ExudynModel:
             q_t[ltg[:3]] += dv
             q_t[ltg[3:]] += 0.5 * ep_G(e[None])[0].T @ dw
             q_t[ax.x_ltg] += (dv + np.cross(dw, arms)).ravel()
+            if ax.creep is not None:
+                slips = list(SLIP_ROWS)
+                q_t[ax.slip_ltg] = rate(q_t[ax.x_ltg].reshape(ax.n_c, 3))[slips]
         sd.SetODE2Coordinates_t(q_t)
 
 
@@ -419,6 +432,7 @@ class ExudynSolver(Solver):
                        "modes", "modal_cutoff_hz", "jacobian_interval",
                        "beam_elements_per_span"})
     contact_laws = ("rigid", "hertz")  # exudyn_contact.py
+    lateral_laws = ("constraint", "creep")  # the paper's tangential row, or exudyn_creep.py
 
     def _integrate(self):
         # Exudyn's SolveDynamic owns the time loop: the model is built and advanced over the

@@ -1,0 +1,103 @@
+"""The Exudyn formulation with creep (solvers/exudyn_creep.py, ``Scenario.creep``).
+
+Against closed forms: the saturation law's own properties, zero creep on straight smooth track,
+the pure-rolling curving position y = r0 l_a / (gamma R) of wheelsets free to steer.  The
+cross-check against the condensation solver lives in the registry (validation/cross.py,
+CREEP_GRID).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from vbi_exudyn import OutputRequest, Scenario, default_car3d, kmh, solve, table1_bridge
+from vbi_exudyn.solvers.exudyn_creep import SHE_LIMIT, shen_hedrick_elkins
+from vbi_exudyn.solvers.exudyn_solver import ExudynModel, ExudynOptions
+from vbi_exudyn.specs.creep import CreepContact
+
+#: [-] straight smooth track: no creep force beyond this fraction of the static wheel load.
+#: Measured 1e-4 (5.6 N at 100 km/h: the leading wheelset's share of the deck's first lateral
+#: sway as it enters); a lateral creep force of 1e-3 W is the creep of 6 urad of yaw
+STRAIGHT_FORCE_FRACTION = 1e-3
+#: [-] the curving position against r0 l_a cos(cant) / (gamma R_c) (the issue's 5 %)
+CURVING_TOLERANCE = 5e-2
+#: [N/m] per axle box: the curving case's primary longitudinal stiffness, a thousandth of
+#: Zhai's 10 MN/m so that the wheelsets steer radially (its steering moment moves each
+#: wheelset by ~0.2 % of the pure-rolling position) ...
+SOFT_PRIMARY_STIFFNESS = 1e4
+#: [N s/m] ... and a primary longitudinal damper that keeps such free wheelsets stable (it acts
+#: on the yaw rates only: no force in the steady curve).  Without it (and with 10x the
+#: stiffness) the pre-run ends in a limit cycle at 60 km/h
+SOFT_PRIMARY_DAMPING = 1e6
+#: [s] the curving case's pre-run: the free wheelsets' bogie mode (about 32 m of wavelength) is
+#: lightly damped; measured at 120 km/h and relaxation_dt 0.1 s: 30 s leave the rear bogie's
+#: wheelsets 8-14 % off, 60 s within 0.7 % (16 s of wall time)
+CURVING_RELAXATION = 60.0
+CURVING_RELAXATION_DT = 0.1
+
+
+def test_shen_hedrick_elkins_law():
+    """F'/F -> 1 for small forces (Kalker's linear law), mu N with zero slope at u = 3, and
+    monotone in between (Shen, Hedrick & Elkins 1983)."""
+    limit = 1e4
+    assert shen_hedrick_elkins(1e-9 * limit, limit) == pytest.approx(1.0, abs=1e-9)
+    u = np.linspace(1e-3, 4.0, 400)
+    f = np.array([shen_hedrick_elkins(x * limit, limit) * x for x in u])  # F' / (mu N)
+    assert np.all(np.diff(f) >= -1e-15)
+    assert f[u >= SHE_LIMIT] == pytest.approx(1.0, abs=1e-12)
+    k = np.searchsorted(u, SHE_LIMIT)
+    assert (f[k - 1] - f[k - 2]) / (u[k - 1] - u[k - 2]) < 1e-2  # C1 at saturation
+    assert shen_hedrick_elkins(0.3 * limit, limit) == pytest.approx(1 - 0.1 + 0.09 / 27)
+
+
+def _scenario(radius: float, speed_kmh: float, car=None, **kw) -> Scenario:
+    return Scenario(bridge=table1_bridge(radius=radius, cant="balanced" if math.isfinite(radius)
+                                         else 0.0, elements_per_span=4),
+                    train=car or default_car3d(), speed=kmh(speed_kmh), creep=CreepContact(),
+                    **kw)
+
+
+def test_straight_track_without_excitation_has_no_creep():
+    """Straight smooth track: the wheelsets stay centred and unyawed, every lateral force ~0;
+    the DOFs are the 31 of a creep car, psi last of each wheelset."""
+    sc = _scenario(math.inf, 300.0, front_start=-5.0, duration=0.05)
+    r = solve(sc, "exudyn", options=ExudynOptions(dt=2e-4))
+    assert len(r.vehicle_dofs) == 31
+    assert r.vehicle_dofs[-4:] == tuple(f"vehicle0.wheelset4.{d}" for d in ("y", "z", "phi",
+                                                                            "psi"))
+    wheel = float(np.max(r.static_contact_forces[:, :2]))
+    lateral = float(np.max(np.abs(r.contact_forces[..., 2])))
+    assert lateral < STRAIGHT_FORCE_FRACTION * wheel, (lateral, wheel)
+    if np.size(getattr(r, "wheel_lateral_forces", np.zeros(0))):
+        assert np.allclose(r.wheel_lateral_forces.sum(axis=-1), r.contact_forces[..., 2])
+
+
+@pytest.mark.slow
+def test_curving_position_is_pure_rolling():
+    """Wheelsets free to steer on a balanced curve settle where they roll without longitudinal
+    creep: y = -r0 l_a cos(cant) / (gamma R_c), toward the outer rail, within 5 %."""
+    car = default_car3d()
+    ps, pd = car.primary_stiffness, car.primary_damping
+    car = dataclasses.replace(car, primary_stiffness=(SOFT_PRIMARY_STIFFNESS, ps[1], ps[2]),
+                              primary_damping=(SOFT_PRIMARY_DAMPING, pd[1], pd[2]))
+    sc = _scenario(2500.0, 120.0, car, front_start=-5.0, duration=0.01)
+    model = ExudynModel(sc, ExudynOptions(dt=1e-4, relaxation_time=CURVING_RELAXATION,
+                                          relaxation_dt=CURVING_RELAXATION_DT), OutputRequest())
+    model.relax()
+    q = np.asarray(model.system.mbs.systemData.GetODE2Coordinates())
+    y = np.array([0.5 * (q[ax.slip_ltg][1] + q[ax.slip_ltg][3]) for ax in model.system.axles])
+    law = sc.creep
+    closed = -car.wheel_radius * car.half_gauge * math.cos(sc.cant_angle) / (
+        law.conicity * sc.track_radius)
+    assert np.all(np.abs(y / closed - 1.0) < CURVING_TOLERANCE), y / closed
+
+
+def test_sudden_entry_is_refused():
+    sc = dataclasses.replace(_scenario(2500.0, 100.0, front_start=-5.0, duration=0.01),
+                             entry="sudden")
+    with pytest.raises(ValueError, match="entry"):
+        solve(sc, "exudyn", options=ExudynOptions(dt=1e-4))
