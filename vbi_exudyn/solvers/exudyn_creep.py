@@ -105,22 +105,6 @@ def shen_hedrick_elkins(force: float, limit: float) -> float:
     return 1.0 - u / 3.0 + u * u / 27.0
 
 
-def _rotation(e: np.ndarray) -> np.ndarray:
-    """(3, 3) rotation matrix of Euler parameters e (4,), scalar first (normalised here)."""
-    e0, e1, e2, e3 = e / math.sqrt(float(e @ e))
-    return np.array([
-        [e0 * e0 + e1 * e1 - e2 * e2 - e3 * e3, 2 * (e1 * e2 - e0 * e3), 2 * (e1 * e3 + e0 * e2)],
-        [2 * (e1 * e2 + e0 * e3), e0 * e0 - e1 * e1 + e2 * e2 - e3 * e3, 2 * (e2 * e3 - e0 * e1)],
-        [2 * (e1 * e3 - e0 * e2), 2 * (e2 * e3 + e0 * e1), e0 * e0 - e1 * e1 - e2 * e2 + e3 * e3]])
-
-
-def _angular_velocity(e: np.ndarray, e_t: np.ndarray) -> np.ndarray:
-    """[rad/s] (3,) global angular velocity 2 G(e) e' (Shabana; as exudyn_parts.ep_G)."""
-    e0, e1, e2, e3 = e
-    G = np.array([[-e1, e0, -e3, e2], [-e2, e3, e0, -e1], [-e3, -e2, e1, e0]])
-    return 2.0 * (G @ e_t)
-
-
 class AxleCreep:
     """The creep law of one wheelset (module docstring): its parameters, the track data the
     pre-step writes for the step's end, and Exudyn's ``forceUserFunction``.
@@ -147,7 +131,7 @@ class AxleCreep:
         self.law = law
         self.ep_reference = np.asarray(ep_reference, dtype=float)
         self.half_gauge, self.r0, self.speed = half_gauge, wheel_radius, speed
-        self.rail_speeds = np.asarray(rail_speeds, dtype=float)
+        self.rail_speeds = tuple(float(u) for u in rail_speeds)
         self.gamma = law.conicity
         self.spin = law.spin
         self.linear = law.saturation == "linear"
@@ -158,11 +142,12 @@ class AxleCreep:
         #: [N] each wheel's (right, left) static normal load (the coefficients')
         self.loads = np.full(2, float(nominal_load))
         #: [N] each wheel's normal force of the last step (saturation, the cone's normal force)
-        self.normal = self.loads.copy()
-        self.f11 = self.f22 = self.f23 = np.zeros(2)
+        self.normal = tuple(float(n) for n in self.loads)
+        self.f11 = self.f22 = self.f23 = (0.0, 0.0)
         self.set_loads(self.loads)
-        #: (3, 3) the track frame at the axle for the step's end: [tangent, normal, lateral]
-        self.frame = np.eye(3)
+        #: the track frame at the axle for the step's end: (tangent, normal, lateral), each a
+        #: tuple of 3 floats (:meth:`set_frame`)
+        self.frame_rows = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
         #: [m/s] V a': the alignment profile's lateral rate under the axle (0 on frozen rails)
         self.alignment_rate = 0.0
 
@@ -174,45 +159,64 @@ class AxleCreep:
         ratio = n / self.reference_load
         f11, f22, f23 = self.reference
         self.loads = n
-        self.f11, self.f22 = f11 * ratio ** (2.0 / 3.0), f22 * ratio ** (2.0 / 3.0)
-        self.f23 = f23 * ratio
+        self.f11 = tuple(float(x) for x in f11 * ratio ** (2.0 / 3.0))
+        self.f22 = tuple(float(x) for x in f22 * ratio ** (2.0 / 3.0))
+        self.f23 = tuple(float(x) for x in f23 * ratio)
+
+    def set_frame(self, tangent, normal, lateral) -> None:
+        """The track frame at the axle for the step's end (its rows' directions)."""
+        self.frame_rows = tuple(tuple(float(x) for x in d) for d in (tangent, normal, lateral))
 
     def set_normal(self, forces) -> None:
         """The wheels' normal forces (2,) [N] of the last step: the saturation's mu N and the
         cone's normal-force terms; a lifted wheel (<= 0) carries none."""
-        self.normal = np.maximum(np.asarray(forces, dtype=float), 0.0)
+        self.normal = tuple(max(float(f), 0.0) for f in forces)
 
-    def forces(self, q: np.ndarray, q_t: np.ndarray) -> np.ndarray:
-        """[N] (4,) the rails' forces on the wheels along the slip rows (right x^t, right t,
-        left x^t, left t) of the object's coordinates ``q``, ``q_t`` (11,): the wheelset node
-        (3 displacements, 4 Euler-parameter offsets), then its 4 slip coordinates."""
-        law, V, gamma = self.law, self.speed, self.gamma
-        e = self.ep_reference + q[3:7]
-        A = _rotation(e)
-        tangent, normal, lateral = self.frame[:, 0], self.frame[:, 1], self.frame[:, 2]
-        h = A[:, 0]  # the wheelset's heading
-        s, s_t = q[7:11], q_t[7:11]
-        y = 0.5 * (s[1] + s[3])  # lateral position at the contact level, from the rails
-        ratio = 1.0 + SIDE * gamma * y / self.r0  # r_k / r0
-        w_x = s_t[[0, 2]] + self.rail_speeds - V * ratio * float(tangent @ h)
-        w_y = s_t[[1, 3]] + self.alignment_rate - V * ratio * float(lateral @ h)
-        f_x = -self.f11 * w_x / V
-        f_y = -self.f22 * w_y / V
-        if self.spin:
-            omega_n = float(normal @ _angular_velocity(e, q_t[3:7]))
-            f_y = f_y + self.f23 * (omega_n / V + SIDE * gamma / self.r0)
-        if not self.linear:
-            limit = law.friction * self.normal
-            for k in range(2):
-                scale = shen_hedrick_elkins(math.hypot(f_x[k], f_y[k]), limit[k])
-                f_x[k] *= scale
-                f_y[k] *= scale
-        # the cone's normal forces (their tilt -+gamma and the roll -gamma y / l_a) and flanges
-        f_y = f_y - self.normal * gamma * (SIDE + y / self.half_gauge)
+    def forces(self, q, q_t) -> list[float]:
+        """[N] the rails' forces on the wheels along the slip rows (right x^t, right t, left
+        x^t, left t) of the object's coordinates ``q``, ``q_t`` (11,): the wheelset node (3
+        displacements, 4 Euler-parameter offsets), then its 4 slip coordinates.  Plain floats:
+        Exudyn calls it ~8 times per axle and step (Newton and its numerical Jacobian)."""
+        law, V, gamma, r0 = self.law, self.speed, self.gamma, self.r0
+        e0, e1, e2, e3 = (float(self.ep_reference[k] + q[3 + k]) for k in range(4))
+        norm = 1.0 / math.sqrt(e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3)
+        e0, e1, e2, e3 = e0 * norm, e1 * norm, e2 * norm, e3 * norm
+        # the heading h = A e_x (exudyn_parts.ep_matrix's first column)
+        h = (e0 * e0 + e1 * e1 - e2 * e2 - e3 * e3, 2.0 * (e1 * e2 + e0 * e3),
+             2.0 * (e1 * e3 - e0 * e2))
+        tangent, normal, lateral = self.frame_rows
+        h_x = tangent[0] * h[0] + tangent[1] * h[1] + tangent[2] * h[2]
+        h_z = lateral[0] * h[0] + lateral[1] * h[1] + lateral[2] * h[2]
+        s_lat_r, s_lat_l = float(q[8]), float(q[10])
+        y = 0.5 * (s_lat_r + s_lat_l)  # lateral position at the contact level, from the rails
+        omega_n = 0.0
+        if self.spin:  # the wheelset's angular velocity about the track normal, 2 G(e) e'
+            d0, d1, d2, d3 = (float(q_t[3 + k]) for k in range(4))
+            w = (2.0 * (-e1 * d0 + e0 * d1 - e3 * d2 + e2 * d3),
+                 2.0 * (-e2 * d0 + e3 * d1 + e0 * d2 - e1 * d3),
+                 2.0 * (-e3 * d0 - e2 * d1 + e1 * d2 + e0 * d3))
+            omega_n = normal[0] * w[0] + normal[1] * w[1] + normal[2] * w[2]
+        out = [0.0, 0.0, 0.0, 0.0]
+        for k in range(2):
+            side = 1.0 if k == 0 else -1.0
+            ratio = 1.0 + side * gamma * y / r0  # r_k / r0
+            w_x = float(q_t[7 + 2 * k]) + self.rail_speeds[k] - V * ratio * h_x
+            w_y = float(q_t[8 + 2 * k]) + self.alignment_rate - V * ratio * h_z
+            f_x = -self.f11[k] * w_x / V
+            f_y = -self.f22[k] * w_y / V
+            if self.spin:
+                f_y += self.f23[k] * (omega_n / V + side * gamma / r0)
+            if not self.linear:
+                scale = shen_hedrick_elkins(math.hypot(f_x, f_y), law.friction * self.normal[k])
+                f_x *= scale
+                f_y *= scale
+            # the cone's normal force: its tilt -+gamma and the roll -gamma y / l_a
+            f_y -= self.normal[k] * gamma * (side + y / self.half_gauge)
+            out[2 * k], out[2 * k + 1] = f_x, f_y
         c, k_f = law.flange_clearance, law.flange_stiffness
-        f_y[0] -= k_f * max(s[1] - c, 0.0)
-        f_y[1] += k_f * max(-s[3] - c, 0.0)
-        return np.array([f_x[0], f_y[0], f_x[1], f_y[1]])
+        out[1] -= k_f * max(s_lat_r - c, 0.0)
+        out[3] += k_f * max(-s_lat_l - c, 0.0)
+        return out
 
     def user_function(self):
         """Exudyn's ``forceUserFunction`` of the axle's law object: zero on the wheelset's own
@@ -220,10 +224,7 @@ class AxleCreep:
         forces = self.forces
 
         def force(mbs, t, item, q, q_t):  # noqa: ARG001 (Exudyn's signature)
-            q, q_t = np.asarray(q), np.asarray(q_t)
-            out = np.zeros(len(q))
-            out[7:] = forces(q, q_t)
-            return out
+            return [0.0] * 7 + forces(q, q_t)
 
         return force
 

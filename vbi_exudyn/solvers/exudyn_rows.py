@@ -381,7 +381,7 @@ class RowWriter:
         lam = np.asarray(self.mbs.systemData.GetAECoordinates())
         for i, law in enumerate(b.creep):
             D = b.D[i]
-            law.frame = np.column_stack([D[2], D[0], D[3]])  # tangent, normal, lateral rows
+            law.set_frame(D[2], D[0], D[3])  # the tangent, normal and lateral rows
             law.alignment_rate = float(rate[i])
             normal = lam[b.lam_ltg[i, :2]]
             if not phase.bridge:
