@@ -250,8 +250,7 @@ class Recorder:
             axle_mass=np.array([a.mass for a in wheels]),
             bridge_acceleration=acceleration_dict(self.acc_out[sl]),
             contact_state=contact_state(self.f_out[sl], self.static_forces),
-            **({"wheel_lateral_forces": self.wl_out[sl]}
-               if self.creep and "wheel_lateral_forces" in Result.__dataclass_fields__ else {}))
+            **({"wheel_lateral_forces": self.wl_out[sl]} if self.creep else {}))
 
 
 __all__ = ["TIE_LATERAL", "Recorder"]

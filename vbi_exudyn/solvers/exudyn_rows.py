@@ -372,12 +372,17 @@ class RowWriter:
 
     def _creep_step(self, b: _AxleBatch, s: np.ndarray, t: float, phase: Phase) -> None:
         """The creep laws' data for the step's end (exudyn_creep.AxleCreep): the track frame
-        at each axle (its rows' directions), the alignment's lateral rate V a' under it (zero
-        on the pre-run's frozen rails) and, on the pre-run, the wheels' normal loads of the
-        last step (the static loads where it ends)."""
+        at each axle (its rows' directions), the alignment's lateral rate V a' under it and,
+        on the pre-run, the wheels' normal loads of the last step (the static loads where it
+        ends).  On the pre-run's frozen rails the rate is the one at t = 0: the wheelsets
+        start moving with the rails (ExudynModel._match_rail_velocities), as the paper's
+        scheme starts them, so the pre-run settles with the creep of that motion."""
         rate = np.zeros(len(s))
-        if self.profiles is not None and phase.excitation_time is None:
-            rate = self.track.arc_rate * self._alignment_slope(b, s, t)
+        if self.profiles is not None:
+            frozen = phase.excitation_time
+            at = s if frozen is None else b.offset + self.track.arc_rate * frozen
+            rate = self.track.arc_rate * self._alignment_slope(
+                b, at, t if frozen is None else frozen)
         lam = np.asarray(self.mbs.systemData.GetAECoordinates())
         for i, law in enumerate(b.creep):
             D = b.D[i]

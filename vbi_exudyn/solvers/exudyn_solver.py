@@ -390,9 +390,10 @@ class ExudynModel:
                 gm = np.einsum("ij,ij->i", Dm, x_p - eps * vel) + om
                 return (gp - gm) / (2 * eps)
 
-            # creep: the wheelset follows the normal rows only; its force rows' slips take
-            # the rows' rate (the rail moving under a wheelset at rest laterally: no creep)
-            fit = ax.dir_cols == 1 if ax.creep is not None else np.ones(ax.n_c, dtype=bool)
+            # creep: the wheelset follows the normal and lateral rows (it starts moving with
+            # the rails, as under the paper's constraint: the pre-run's creep law saw that
+            # motion, exudyn_rows.RowWriter._creep_step); the slips take their rows' rates
+            fit = ax.dir_cols != 0 if ax.creep is not None else np.ones(ax.n_c, dtype=bool)
 
             v_p = q_t[ax.x_ltg].reshape(ax.n_c, 3)
             g_dot = rate(v_p)
