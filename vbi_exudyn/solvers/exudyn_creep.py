@@ -35,7 +35,9 @@ The law (forces on wheel k, along x^t and t, from the state of the wheelset body
       w_x,k = s'_x,k + u_k - V (r_k / r0) (x^t . h),   w_y,k = s'_y,k + V a' - V (r_k / r0) (t . h),
 
   h the wheelset's heading A e_x (t . h = -sin psi).  u_k = arc rate x (R - z_k) / R, z_k the
-  rail's section coordinate: a rail point's speed on the curve.  xi = w / V.
+  rail's section coordinate: a rail point's speed on the curve.  xi = w / V.  The deck's own
+  lateral slope under the moving contact (v w_B', the rail's yaw from the bridge's deflection)
+  stays in s' as if it were slip: ~1e-5 rad on the Table 1 span, f22 x 1e-5 ~ 100 N.
 * spin: phi_k = (n . omega) / V + sigma_k gamma / r0, the wheelset's angular velocity about the
   track normal plus the rolling spin's share about the cone's normal n - sigma gamma t.
 * Kalker (linear): F_x = -f11 xi_x, F_y = -f22 xi_y - f23 phi; the coefficients at the wheel's

@@ -1,0 +1,96 @@
+"""The 8 x 32 m viaduct at 350 km/h with creep: the car-body lateral acceleration from wheel-rail
+mechanics against the paper's prescribed hunting.
+
+The viaduct of models/modal_convergence.py (8 x 32 m continuous spans of the Table 1 section,
+R 7000 m, balanced cant, pier springs 1e8 N/m; 6 Zhai cars at 350 km/h, German low
+irregularities, seed 2; the whole crossing).  Three runs, the peak car-body lateral acceleration
+of the train (20 Hz low-pass, ``post.safety``) each:
+
+* the paper's scheme, hunting prescribed (Eqs. 27-29, A_s = 3 mm at Klingel's wavelength):
+  condensation solver, full FE;
+* the same without hunting;
+* creep (``CreepContact()``: Kalker, Shen-Hedrick-Elkins, the cone's normal force, flange;
+  no prescribed hunting, the wheelsets' lateral motion and yaw follow from the creep forces):
+  the Exudyn formulation, modal bridge (MODES_PER_SPAN modes per span, the grid's ten-car basis).
+
+Asserts (the whole crossing; --quick checks only finiteness): every peak is finite, the prescribed-hunting peak exceeds the one without hunting, and
+the creep run's peak lies below the prescribed-hunting one (the 3 mm of hunting are an upper
+bound the creep forces do not reach at this conicity and speed, below the car's critical speed).
+
+    python models/viaduct_creep.py [--quick] [--dt S]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import sys
+import time
+
+from vbi_exudyn import SolverOptions, solve
+from vbi_exudyn.post.indices import CHINA_CARBODY_LATERAL_ACC_LIMIT
+from vbi_exudyn.post.safety import safety_checks
+from vbi_exudyn.solvers.exudyn_solver import ExudynOptions
+from vbi_exudyn.specs.creep import CreepContact
+
+SPANS, CARS = 8, 6  #: models/modal_convergence.py's viaduct
+DT = 5e-4  #: [s] its step (the README's 0.1 % on every excited peak)
+#: [-] Exudyn modal bridge: modes per span, the grid's ten-car share (120 modes on 7 spans)
+MODES_PER_SPAN = 120 / 7
+#: --quick: spans, cars, duration [s] (a smoke test of the script)
+QUICK = {"spans": 2, "cars": 1, "duration": 0.1}
+#: the safety check read (post.safety: 20 Hz low-passed, the worst car)
+CHECK = "car-body lateral acceleration [m/s^2]"
+
+
+def carbody_lateral(result) -> float:
+    """[m/s^2] the train's peak car-body lateral acceleration, 20 Hz low-passed."""
+    return next(c.worst for c in safety_checks(result) if c.name == CHECK)
+
+
+def scenarios(quick: bool = False) -> dict:
+    from models.viaduct import Viaduct
+
+    case = (Viaduct(spans=QUICK["spans"], cars=QUICK["cars"]) if quick
+            else Viaduct(spans=SPANS, cars=CARS))
+    hunting = case.scenario()
+    if quick:
+        hunting = dataclasses.replace(hunting, duration=QUICK["duration"])
+    return {"prescribed hunting": hunting,
+            "no hunting": dataclasses.replace(hunting, hunting=None),
+            "creep": dataclasses.replace(hunting, hunting=None, creep=CreepContact())}
+
+
+def main(argv: list[str] | None = None) -> dict[str, float]:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="2 spans, 1 car, 0.1 s")
+    ap.add_argument("--dt", type=float, default=DT, help=f"[s] time step (default {DT:g})")
+    args = ap.parse_args(argv)
+    out = {}
+    for name, sc in scenarios(args.quick).items():
+        t0 = time.perf_counter()
+        if sc.creep is None:
+            r = solve(sc, "condensation", options=SolverOptions(dt=args.dt))
+        else:
+            modes = int(math.ceil(MODES_PER_SPAN * len(sc.bridge.spans)))
+            r = solve(sc, "exudyn", options=ExudynOptions(dt=args.dt, bridge="modal",
+                                                          modes=modes))
+        out[name] = carbody_lateral(r)
+        print(f"{name:20s} car-body lateral {out[name]:.3f} m/s^2 (limit "
+              f"{CHINA_CARBODY_LATERAL_ACC_LIMIT:g}), {time.perf_counter() - t0:.0f} s",
+              flush=True)
+    bad = [k for k, v in out.items() if not math.isfinite(v)]
+    if bad:
+        raise RuntimeError(f"viaduct_creep: {bad} not finite")
+    if not args.quick and not out["prescribed hunting"] > out["no hunting"]:
+        raise RuntimeError(f"viaduct_creep: the prescribed hunting should raise the car-body "
+                           f"lateral acceleration ({out})")
+    if not args.quick and not out["creep"] < out["prescribed hunting"]:
+        raise RuntimeError(f"viaduct_creep: creep reaches the prescribed hunting's car-body "
+                           f"lateral acceleration ({out})")
+    return out
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
