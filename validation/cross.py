@@ -223,6 +223,14 @@ REFUSED: dict[str, str] = dict.fromkeys(
     (f"{case}-{law}" for case in ("R2500-1car-300kmh-nocant", "R2500-3car-300kmh-nocant",
                                   "R2500-1car-300kmh-nocant-excited")
      for law in ("hertz", "linearised")), NO_UNILATERAL_EQUILIBRIUM)
+#: ... and with creep: its law needs every wheel loaded in the static equilibrium (measured: the
+#: condensation solver's linearised car has -285 N on an inner wheel and refuses; Exudyn runs)
+NO_LOADED_EQUILIBRIUM = ("0.28 g unbalanced (R = 2500 m, 300 km/h, no cant) with creep: the "
+                         "condensation solver's linearised car holds an inner wheel in tension "
+                         "(-285 N) in the static equilibrium and its creep law refuses it; "
+                         "Exudyn's absolute model runs it")
+REFUSED.update(dict.fromkeys(("R2500-1car-300kmh-nocant-creep",
+                              "R2500-1car-300kmh-nocant-excited-creep"), NO_LOADED_EQUILIBRIUM))
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -610,7 +610,7 @@ def _cross_case(name: str) -> Outcome:
 
 def _refused_case(case) -> Outcome:
     """A grid case the condensation solver refuses (``cross.REFUSED``): the refusal is run and
-    checked (a ValueError that names the contact law), and the case stays a known difference,
+    checked (a ValueError that names the contact or the creep law), and the case stays a known difference,
     outside every tolerance; if the solver ran it, the case would report an unexpected pass."""
     from vbi_exudyn import SolverOptions, solve
     from vbi_exudyn.validation import cross
@@ -618,7 +618,7 @@ def _refused_case(case) -> Outcome:
     try:
         solve(cross.scenario(case, fast=True), "condensation", options=SolverOptions(dt=cross.DT))
     except ValueError as e:
-        if "Scenario.contact" not in str(e):
+        if "Scenario.contact" not in str(e) and "Scenario.creep" not in str(e):
             raise
         return Outcome(math.inf, f"refused by the condensation solver as expected: {e}",
                        errors=dict.fromkeys(case.quantities, math.inf), worst=case.quantities[0])
