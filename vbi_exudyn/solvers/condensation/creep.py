@@ -48,12 +48,17 @@ tangential force); the yaw moment l_a (F_x,r - F_x,l) + M_r + M_l acts on the wh
 (its reaction, the longitudinal couple on the two rails, is not applied to the deck: a yaw
 torque of a few kN m on a beam model).
 
-In the Newmark step the whole lateral law is explicit: its forces from the predictors
-(u~, v~) of the step and the previous step's normal forces, then the normal rows solved with
-them prescribed.  Explicit in the creep damping 2 f22 / v it is stable while
-h < 2 m / (2 f22 / v) per wheelset (0.011 s for Zhai's car at 300 km/h, 3 ms at 70 km/h):
-``MAX_CREEP_STEP_FRACTION`` refuses steps beyond half of that bound.  dt-convergence: tests/
-test_condensation_creep.py measures it.
+In the Newmark step the lateral law is explicit with one correction (a predictor-corrector on
+the force, the step's contact-space operators reused): pass 1 evaluates it at the state the
+step's predictors and the previous acceleration extrapolate to t_{n+1}, u* = u~ + beta h^2 a_n,
+u'* = v~ + gamma h a_n, with the previous step's normal forces, and solves the step with the
+lateral resultants prescribed; pass 2 evaluates it again at that step's end state and normal
+forces and solves the step again.  One pass is first order (the saturation's mu N lags a step:
+measured), the two second order (tests/test_condensation_creep.py, excited rails).  On the
+lateral creep damping c = (f22_r + f22_l) / v of a wheelset of mass m the two passes are
+stable for h < 2 m / c (the step's amplification on m a = -c u' has spectral radius 0.5 at
+c h / m = 1, 1 at 2), likewise for the yaw (I_yaw, (f11_r + f11_l) l_a^2 / v): 6.5 ms for
+Zhai's car at 150 km/h; ``MAX_CREEP_STEP_FRACTION`` refuses steps beyond half of that.
 """
 
 from __future__ import annotations
@@ -62,30 +67,34 @@ import math
 
 import numpy as np
 
-from vbi_exudyn.assembly.coupled import CoupledModel
+from vbi_exudyn.assembly.coupled import MAX_CONTACTS, CoupledModel
 from vbi_exudyn.solvers.condensation.laws import RigidLaw
-from vbi_exudyn.solvers.condensation.operators import _CompactOperators
-from vbi_exudyn.solvers.condensation.step import _CompactLoop
+from vbi_exudyn.solvers.condensation.operators import _CompactOperators, _LargeOperators
+from vbi_exudyn.solvers.condensation.step import _CompactLoop, _LargeLoop
 from vbi_exudyn.specs.contact import is_rigid
 from vbi_exudyn.specs.creep import CreepContact
 
-#: [-] largest step as a fraction of the explicit creep law's stability bound h < 2 m v / c
-#: (c = 2 f22 the wheelset's lateral creep damping times v): half of it keeps the explicit
-#: step's amplification |1 - h c / m| <= 0 well inside the unit circle
+#: [-] largest step as a fraction of the explicit creep law's stability bound h < 2 m / c (c
+#: the wheelset's lateral or yaw creep damping, module docstring): half of it keeps the step's
+#: spectral radius on the creep damping at 0.5
 MAX_CREEP_STEP_FRACTION = 0.5
 #: [N] a wheel load below this carries no creep force (a lifted wheel): mu N of 1 N
 SATURATION_MIN_LOAD = 1.0
 #: [-] u = F / (mu N) beyond which (K5) is saturated: its cubic reaches mu N with zero slope
 SHE_LIMIT = 3.0
+#: [N] stands for a zero limit mu N in (K5)'s division: any force above 1e-3 N saturates to
+#: F_sat / F < 1e-30 there (a lifted wheel transmits nothing)
+SHE_TINY_LIMIT = 1e-300
 #: [m], [rad] steps of the finite differences that linearise the law about a state for the
 #: static equilibrium: the law is affine on each piece of (K7), so any step inside it is exact
 LINEARISATION_STEP = 1e-6
-#: [-] most iterations of the static equilibrium (flange piece, saturation's secant): 4-5
-#: reach the tolerance on R = 1500 m
-STATIC_FLANGE_ITERATIONS = 20
-#: [m | rad] change of the static state at which its iteration stops: the finite-difference
-#: linearisation's round-off floor is 3-6e-12 (measured on R = 1500 m)
-STATIC_TOLERANCE = 1e-10
+#: [-] most Newton iterations of the static equilibrium with the creep law
+STATIC_MAX_ITERATIONS = 100
+#: [-] smallest step fraction of its backtracking line search (then the step is taken anyway)
+STATIC_MIN_STEP = 1.0 / 1024
+#: [-] largest static force residual, relative to the largest wheel load, at which its Newton
+#: stops: the finite-difference Jacobian (exact on each piece of the law's kinks) reaches it
+STATIC_TOLERANCE = 1e-9
 #: [-] sign of each wheel in (K1), (K3), (K6): right (+Z^t) wheel, left wheel
 WHEEL_SIGN = np.array([1.0, -1.0])
 
@@ -94,11 +103,10 @@ def she_factor(force: np.ndarray, limit: np.ndarray) -> np.ndarray:
     """(K5) F_sat / F for resultant creep forces ``force`` [N] and limits ``limit`` = mu N [N]
     (same shape); 1 at F = 0, 0 where the limit is 0."""
     force, limit = np.asarray(force, dtype=float), np.asarray(limit, dtype=float)
-    u = np.divide(force, limit, out=np.full(force.shape, np.inf), where=limit > 0.0)
+    u = force / np.maximum(limit, SHE_TINY_LIMIT)  # a zero limit: u huge, F_sat / F ~ 0
     uc = np.minimum(u, SHE_LIMIT)
-    cubic = 1.0 - uc / 3.0 + uc * uc / 27.0  # F_sat / F below the limit
-    sat = np.divide(limit, force, out=np.ones(force.shape), where=force > 0.0)
-    return np.where(u < SHE_LIMIT, cubic, np.where(limit > 0.0, sat, 0.0))
+    cubic = 1.0 - uc * (1.0 / 3.0) + uc * uc * (1.0 / 27.0)  # F_sat / F below the limit
+    return np.where(u < SHE_LIMIT, cubic, 1.0 / np.maximum(u, SHE_LIMIT))
 
 
 class CreepForces:
@@ -141,17 +149,47 @@ class CreepForces:
         for name in ("f11", "f22", "f23", "f33"):
             setattr(self, name, np.array([[getattr(c, name) for c in pair] for pair in coef])
                     .reshape(-1, 2))
+        self._law = self._linear_law()
+        self._state = np.zeros((len(self.T), 4))
+        self._state[:, 3] = 1.0
+        self._saturated = spec.saturation == "shen-hedrick-elkins"
+        gam = spec.conicity
+        self._sign_gamma = WHEEL_SIGN * gam  # (K6): N (+-gamma + gamma y / l_a)
+        self._gamma_la = gam / self.la[:, None] * np.ones(2)
+
+    def _linear_law(self) -> np.ndarray:
+        """(K, 6, 4): (K1)-(K4) as the map from [y, xi_y, w, 1] (w = yaw rate / v - 1 / R) to
+        [F_x right, left; F_y right, left; M right, left]."""
+        gam, r0, la, sign = self.spec.conicity, self.r0[:, None], self.la[:, None], WHEEL_SIGN
+        K = len(self.T)
+        C = np.zeros((K, 3, 2, 4))
+        C[:, 0, :, 0] = self.f11 * sign * gam / r0  # F_x = -f11 xi_x, (K1)
+        C[:, 0, :, 2] = -self.f11 * sign * la
+        C[:, 1, :, 1] = -self.f22  # F_y = -f22 xi_y + f23 omega
+        C[:, 2, :, 1] = 0.0
+        if self.spec.spin:  # omega = +-gamma / r0 + w, (K3)
+            C[:, 1, :, 2] = self.f23
+            C[:, 1, :, 3] = self.f23 * sign * gam / r0
+            C[:, 2, :, 1] = -self.f23  # M = -f23 xi_y - f33 omega
+            C[:, 2, :, 2] = -self.f33
+            C[:, 2, :, 3] = -self.f33 * sign * gam / r0
+        return C.reshape(K, 6, 4)
 
     @property
     def stable_step(self) -> float:
-        """[s] the explicit law's stability bound 2 m v / (2 f22) of the lightest wheelset
-        (m its mass; the car's other bodies only add inertia), inf without wheelsets."""
+        """[s] the explicit law's stability bound 2 m / c (module docstring) of the wheelsets'
+        lateral and yaw creep damping, inf without wheelsets."""
         return self._stable_step
 
-    def set_masses(self, masses: np.ndarray) -> None:
-        """The wheelsets' masses (K,) [kg] for :attr:`stable_step`."""
-        damping = self.f22.sum(axis=1) / self.speed
-        self._stable_step = float(np.min(2.0 * masses / damping)) if len(masses) else math.inf
+    def set_masses(self, masses: np.ndarray, yaw_inertias: np.ndarray) -> None:
+        """The wheelsets' masses and yaw inertias (K,) [kg], [kg m^2] for :attr:`stable_step`."""
+        if not len(masses):
+            self._stable_step = math.inf
+            return
+        lateral = self.f22.sum(axis=1) / self.speed
+        yaw = self.f11.sum(axis=1) * self.la**2 / self.speed
+        self._stable_step = 2.0 * float(min(np.min(masses / lateral),
+                                            np.min(yaw_inertias / yaw)))
 
     def forces(self, y, yd, psi, psid, normal, *, linear: bool = False):
         """The law at one instant for every wheelset: ``y`` (K,) [m] the contact points'
@@ -163,30 +201,33 @@ class CreepForces:
         Returns ``(lateral (K,) [N], yaw (K,) [N m], wheel (K, 2) [N])``: the resultant on
         each wheelset along +Z^t, the yaw moment about +Y^t, each wheel's lateral force."""
         spec, v = self.spec, self.speed
-        gam, r0, la = spec.conicity, self.r0[:, None], self.la[:, None]
-        y2 = np.asarray(y, dtype=float)[:, None]
-        w = (np.asarray(psid, dtype=float) / v - self.curvature)[:, None]  # yaw rate / v
-        xi_x = WHEEL_SIGN * (-gam * y2 / r0 + la * w)  # (K1)
-        xi_y = (np.asarray(yd, dtype=float) / v + np.asarray(psi, dtype=float))[:, None]  # (K2)
-        fx = -self.f11 * xi_x  # (K4)
-        fy = -self.f22 * xi_y
-        mz = np.zeros_like(fx)
-        if spec.spin:
-            omega = WHEEL_SIGN * gam / r0 + w  # (K3)
-            fy = fy + self.f23 * omega
-            mz = -self.f23 * xi_y - self.f33 * omega
-        load = np.maximum(np.asarray(normal, dtype=float), 0.0)
-        if not linear and spec.saturation == "shen-hedrick-elkins":  # (K5)
+        K = len(self.T)
+        # (K1)-(K4) as one product: [F_x; F_y; M] of both wheels (K, 6) = C (K, 6, 4) times
+        # [y, xi_y, w, 1] with w the yaw rate over v (:meth:`_linear_law`)
+        state = self._state
+        state[:, 0] = y
+        np.multiply(psid, 1.0 / v, out=state[:, 2])
+        state[:, 2] -= self.curvature
+        np.multiply(yd, 1.0 / v, out=state[:, 1])
+        state[:, 1] += psi
+        f = np.matmul(self._law, state[:, :, None]).reshape(K, 3, 2)
+        fx, fy, mz = f[:, 0], f[:, 1], f[:, 2]
+        load = np.maximum(normal, 0.0)
+        if not linear and self._saturated:  # (K5)
             limit = spec.friction * np.where(load > SATURATION_MIN_LOAD, load, 0.0)
             eps = she_factor(np.hypot(fx, fy), limit)
-            fx, fy, mz = fx * eps, fy * eps, mz * eps
-        wheel = fy - WHEEL_SIGN * load * gam * (1.0 + WHEEL_SIGN * y2 / la)  # (K6)
+            f *= eps[:, None, :]
+        y = state[:, :1]
+        # (K6): -+N gamma (1 +- y / l_a)
+        wheel = fy - load * (self._sign_gamma + self._gamma_la * y)
         if not linear:  # (K7): the right flange for y > delta, the left one for y < -delta
-            gap = np.abs(y2[:, 0]) - spec.flange_clearance
-            push = -spec.flange_stiffness * np.sign(y2[:, 0]) * np.maximum(gap, 0.0)
-            wheel[:, 0] += np.where(y2[:, 0] > 0.0, push, 0.0)
-            wheel[:, 1] += np.where(y2[:, 0] < 0.0, push, 0.0)
-        yaw = self.la * (fx[:, 0] - fx[:, 1]) + mz.sum(axis=1)
+            y0 = state[:, 0]
+            gap = np.abs(y0) - spec.flange_clearance
+            if (gap > 0.0).any():
+                push = -spec.flange_stiffness * np.sign(y0) * np.maximum(gap, 0.0)
+                wheel[:, 0] += np.where(y0 > 0.0, push, 0.0)
+                wheel[:, 1] += np.where(y0 < 0.0, push, 0.0)
+        yaw = self.la * (fx[:, 0] - fx[:, 1]) + mz[:, 0] + mz[:, 1]
         return wheel.sum(axis=1), yaw, wheel
 
     def affine(self, y, psi, normal, *, yd, linear: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -218,8 +259,9 @@ class CreepLaw(RigidLaw):
         self.cm = cm
         N = np.array([(a.lam.start, a.lam.start + 1) for a in cm.ws_axles], dtype=int)
         self.creep = CreepForces(cm, scenario.creep, cm.lam0[N.ravel()])
-        masses = np.array([cm.vehicles[a.vehicle].spec.wheelset_mass for a in cm.ws_axles])
-        self.creep.set_masses(masses)
+        specs = [cm.vehicles[a.vehicle].spec for a in cm.ws_axles]
+        self.creep.set_masses(np.array([v.wheelset_mass for v in specs]),
+                              np.array([v.wheelset_yaw_inertia for v in specs]))
         self.free = self.creep.T
         #: (steps + 1, K, 2) [N] each wheel's lateral force at every step (filled by the loop)
         self.wheel_history: np.ndarray | None = None
@@ -230,7 +272,8 @@ class CreepLaw(RigidLaw):
         if dt > bound:
             raise ValueError(f"`options.dt` = {dt:g} s: the condensation solver treats creep "
                              f"explicitly, stable for steps below {self.creep.stable_step:.3g} s "
-                             f"here (2 m v / (2 f22) of the wheelsets at {self.cm.speed:g} m/s); "
+                             f"here (2 m / c of the wheelsets' creep damping at {self.cm.speed:g} "
+                             "m/s); "
                              f"give dt <= {bound:.3g} s")
 
     def compact_operators(self, cm, lay, blocks, G_V, *, nm, grid) -> _CreepCompactOperators:
@@ -238,13 +281,12 @@ class CreepLaw(RigidLaw):
         self.wheel_history = np.zeros((grid.steps + 1, len(self.free), 2))
         return _CreepCompactOperators(cm, lay, blocks, G_V, nm=nm, grid=grid, law=self)
 
-    def large_operators(self, cm, lay, blocks, G_V, *, nm, grid):
-        raise ValueError("`Scenario.creep` on a large bridge: the condensation solver "
-                         "implements creep on its compact path only (bridges of up to "
-                         "DENSE_PROPAGATION_MAX_DOF reduced DOFs); use fewer spans or "
-                         "elements, or solver='exudyn'")
+    def large_operators(self, cm, lay, blocks, G_V, *, nm, grid) -> _CreepLargeOperators:
+        self.check_step(nm.h)
+        self.wheel_history = np.zeros((grid.steps + 1, len(self.free), 2))
+        return _CreepLargeOperators(cm, lay, blocks, G_V, nm=nm, grid=grid, law=self)
 
-    compact_step = None  # set below: the loop class (defined after this class)
+    compact_step = large_step = None  # set below: the loop classes (defined after this one)
 
     def state_forces(self, q_V: np.ndarray, v_V: np.ndarray, g: np.ndarray, gd: np.ndarray,
                      lam: np.ndarray, *, linear: bool = False):
@@ -255,11 +297,11 @@ class CreepLaw(RigidLaw):
         return c.forces(g[c.T], gd[c.T], q_V[c.psi], v_V[c.psi], lam[c.N], linear=linear)
 
     def initial_state(self, cm: CoupledModel, rigid_state, accelerations):
-        """The vehicles' static equilibrium on the rigid rails with the creep law (the flange
-        spring's piece and the saturation's secant found by iteration), at the rigid start's
-        velocities (on rails with profiles the wheelsets follow their alignment), the bridge
-        undeformed; then the accelerations with the released rows' forces prescribed and the
-        yaw moments applied."""
+        """The vehicles' static equilibrium on the rigid rails with the creep law (Newton with
+        backtracking; the law at the rigid static wheel loads), at the rigid start's velocities
+        (on rails with profiles the wheelsets follow their alignment), the bridge undeformed;
+        then the accelerations with the released rows' forces prescribed and the yaw moments
+        applied."""
         q_V, v_V, _a_V, q_B, v_B, _a_B, lam = rigid_state
         c, n, m = self.creep, cm.n_V, cm.n_lambda
         N = c.N.ravel()
@@ -270,29 +312,47 @@ class CreepLaw(RigidLaw):
         E[c.psi, np.arange(len(c.T))] = 1.0
         A = np.zeros((n + len(N), n + len(N)))
         A[:n, n:], A[n:, :n] = -WN, WN.T
-        q = q_V.copy()
         yd = WT.T @ v_V  # the start's lateral velocities (following the rails' alignment)
-        for _ in range(STATIC_FLANGE_ITERATIONS):
-            y, psi = WT.T @ q - r[c.T], q[c.psi]
-            base, D = c.affine(y, psi, load, yd=yd, linear=False)
-            # generalised force W_T lateral + E yaw, affine in q through y = W_T^T q - r, psi
+
+        def residual(q, lam_n):
+            """Static force residual K q - W_N lambda_N - F - f(q) and the law's affine map."""
+            base, D = c.affine(WT.T @ q - r[c.T], q[c.psi], load, yd=yd, linear=False)
+            f = WT @ base[0] + E @ base[1]
+            return cm.K_V @ q - WN @ lam_n - cm.F_V - f, D
+
+        # Newton on the static equations (the law's Jacobian by finite differences) from the
+        # rigid start, which meets W_N^T q = r_N: every step keeps it.  Backtracking on |R|:
+        # the flange's kink makes the plain step cycle between touching and free (measured on
+        # 7 spans / 10 cars, R = 2500 m)
+        q, lam_n = q_V.copy(), lam[N].copy()
+        scale = float(np.abs(load).max())
+        # a sudden entry starts from the straight-track state as it is (the curve's forces
+        # and the creep it needs acting at t = 0): no static equilibrium on the curve
+        iterations = 0 if cm.scenario.entry == "sudden" else STATIC_MAX_ITERATIONS
+        res, D = residual(q, lam_n)
+        for _ in range(iterations):
+            if np.abs(res).max() <= STATIC_TOLERANCE * scale:
+                break
             Jy, Jp = WT.T, E.T  # dy/dq, dpsi/dq
             lat_q = D[0, 0][:, None] * Jy + D[0, 1][:, None] * Jp
             yaw_q = D[1, 0][:, None] * Jy + D[1, 1][:, None] * Jp
-            K_c = -(WT @ lat_q + E @ yaw_q)
-            f0 = WT @ (base[0] - lat_q @ q) + E @ (base[1] - yaw_q @ q)
-            A[:n, :n] = cm.K_V + K_c
-            sol = np.linalg.solve(A, np.concatenate([cm.F_V + f0, r[N]]))
-            q_new = sol[:n]
-            done = np.abs(q_new - q).max() <= STATIC_TOLERANCE
-            q = q_new
-            if done:
-                break
+            A[:n, :n] = cm.K_V - (WT @ lat_q + E @ yaw_q)
+            step = np.linalg.solve(A, np.concatenate([-res, np.zeros(len(N))]))
+            norm, alpha = float(res @ res), 1.0
+            while True:
+                q_try, lam_try = q + alpha * step[:n], lam_n + alpha * step[n:]
+                res_try, D_try = residual(q_try, lam_try)
+                if float(res_try @ res_try) < (1.0 - 1e-4 * alpha) * norm or alpha < STATIC_MIN_STEP:
+                    break
+                alpha *= 0.5
+            q, lam_n, res, D = q_try, lam_try, res_try, D_try
         else:
-            raise RuntimeError("creep: the vehicles' static equilibrium with the creep law did "
-                               f"not settle in {STATIC_FLANGE_ITERATIONS} iterations (a flange "
-                               "chattering at its clearance, or saturated creep); lower the "
-                               "speed or cant the curve")
+            if iterations and np.abs(res).max() > STATIC_TOLERANCE * scale:
+                raise RuntimeError("creep: the vehicles' static equilibrium with the creep law "
+                                   f"did not converge in {STATIC_MAX_ITERATIONS} Newton "
+                                   f"iterations (largest force residual {np.abs(res).max():.3e} "
+                                   "N); lower the speed or cant the curve")
+        sol = np.concatenate([q, lam_n])
         g, gd = np.zeros(m), np.zeros(m)
         g[c.T], gd[c.T] = WT.T @ q - r[c.T], yd
         lam_now = lam.copy()
@@ -311,9 +371,9 @@ class CreepLaw(RigidLaw):
         return self.wheel_history[::every][:count].copy()
 
 
-class _CreepCompactOperators(_CompactOperators):
-    """The compact operators with each released row of G an identity row: the contact-space
-    solve returns the prescribed force there and the normal multipliers that go with it."""
+class _ReleasedRows:
+    """Operators with each released row of G an identity row: the contact-space solve returns
+    the prescribed force there and the normal multipliers that go with it."""
 
     def __init__(self, cm, lay, blocks, G_V, *, nm, grid, law: CreepLaw) -> None:
         self.law = law
@@ -329,42 +389,106 @@ class _CreepCompactOperators(_CompactOperators):
         return GB
 
 
-class _CreepCompactLoop(_CompactLoop):
-    """The compact step with the creep forces (module docstring): from the predictors the
-    released rows' g, g' (the contact points' lateral motion relative to the rails) and the
-    yaws, the law's forces; the yaw moments into a0, the lateral resultants prescribed in
-    the contact-space solve."""
+class _CreepCompactOperators(_ReleasedRows, _CompactOperators):
+    """The compact path's operators with the released rows (:class:`_ReleasedRows`)."""
 
-    def __init__(self, **kw) -> None:
-        super().__init__(**kw)
-        ops: _CreepCompactOperators = self.ops
-        law = ops.law
+
+class _CreepLargeOperators(_ReleasedRows, _LargeOperators):
+    """The large path's operators with the released rows (:class:`_ReleasedRows`)."""
+
+
+class _CreepSteps:
+    """The creep step shared by both paths (module docstring): two passes of the law and the
+    contact-space solve per step.  A path supplies ``_released(j, pred)``: the released rows'
+    g and the contact points' lateral velocity relative to the rails' material at the state
+    ``pred`` = [u; u'] (2 n)."""
+
+    def _setup_creep(self, Sinv_V: np.ndarray) -> None:
+        law = self.ops.law
         self.law, self.creep = law, law.creep
-        m, T = self.lam.shape[1], law.free
-        self.rows_T = np.concatenate([T, m + T])  # g and g' of the released rows
-        self.nT = len(T)
-        n_V = self.n_V = ops.lay.n_V
-        self.Y_psi = np.ascontiguousarray(self.Sinv[:n_V, :n_V][:, self.creep.psi])
-        self.pred = np.zeros(2 * self.n)  # [u~; v~] in the layout of X[:2]
+        self.nT = len(law.free)
+        self.n_V = self.ops.lay.n_V
+        self.Y_psi = np.ascontiguousarray(Sinv_V[:, self.creep.psi])  # yaw moments -> a_V
+        self.pred = np.zeros(2 * self.n)  # [u*; u'*] in the layout of X[:2]
+        self.c_u, self.c_v = self.nm.c_K, self.nm.c_C  # beta h^2, gamma h
+        self.X = None
+        self.a0, self.a_end = np.zeros(self.n), np.zeros(self.n)
+        self.N_end = np.zeros((self.nT, 2))
+
+    def run_block(self, X: np.ndarray, nt: int) -> None:
+        self.X = X  # the block's states: a_n for the first pass
+        super().run_block(X, nt)
 
     def _accelerations(self, j: int) -> None:
         lam = self.lam[j + 1]
         self._free_accelerations(j)
+        c = self.creep
+        self.a0[:] = self.a
+        # pass 1: at the extrapolated state, the previous normal forces; pass 2: at the end
+        # state of pass 1 and its normal forces (module docstring)
+        self._creep_pass(j, self.X[j, 2], self.lam[j][c.N], lam)
+        self.a_end[:], self.N_end[:] = self.a, lam[c.N]
+        self.a[:] = self.a0
+        wheel = self._creep_pass(j, self.a_end, self.N_end, lam)
+        self.law.wheel_history[self.ops.j0 + j] = wheel
+
+    def _creep_pass(self, j: int, a_guess: np.ndarray, normal: np.ndarray,
+                    lam: np.ndarray) -> np.ndarray:
+        """One pass: the law at u~ + beta h^2 a_guess, v~ + gamma h a_guess with the normal
+        forces ``normal``; yaw moments into a (= a0 on entry), the resultants prescribed,
+        the contact-space solve into ``lam``, a completed.  Returns the wheels' forces."""
         Z, n, nv, c = self.Z, self.n, self.n_V, self.creep
-        self.pred[:n], self.pred[n:] = Z[1], Z[0]
-        gg = self.Hg[j][self.rows_T] @ self.pred[self.gidx[j]]
-        y = gg[:self.nT]
-        yd = gg[self.nT:] + self.ops.exc[1, j, self.law.free]  # (K2): relative to the material
-        lateral, yaw, wheel = c.forces(y, yd, Z[1, c.psi], Z[0, c.psi], self.lam[j][c.N])
+        pred = self.pred
+        np.multiply(a_guess, self.c_u, out=pred[:n])
+        pred[:n] += Z[1]
+        np.multiply(a_guess, self.c_v, out=pred[n:])
+        pred[n:] += Z[0]
+        y, yd = self._released(j, pred)
+        lateral, yaw, wheel = c.forces(y, yd, pred[c.psi], pred[n + c.psi], normal)
         self.a[:nv] += self.Y_psi @ yaw
         rhs = self._contact_rhs(j)
         rhs[self.law.free] = lateral
         self.ops.solve(j, rhs, lam)
         self._add_contact_accelerations(j, lam)
-        self.law.wheel_history[self.ops.j0 + j] = wheel
+        return wheel
+
+
+class _CreepCompactLoop(_CreepSteps, _CompactLoop):
+    """The compact step with creep: the released rows' g, g' from the drift operator."""
+
+    def __init__(self, **kw) -> None:
+        super().__init__(**kw)
+        m, T = self.lam.shape[1], self.ops.law.free
+        self.rows_T = np.concatenate([T, m + T])  # g and g' of the released rows
+        self._setup_creep(kw["Sinv_V"])
+
+    def _released(self, j: int, pred: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        gg = self.Hg[j][self.rows_T] @ pred[self.gidx[j]]
+        # (K2): g' + r' is the velocity relative to the rail's material
+        return gg[:self.nT], gg[self.nT:] + self.ops.exc[1, j, self.law.free]
+
+
+class _CreepLargeLoop(_CreepSteps, _LargeLoop):
+    """The large step with creep: the released rows' g, g' from the vehicle columns and each
+    wheelset's drift rows over its element's DOFs (as ``_end_step``)."""
+
+    def __init__(self, **kw) -> None:
+        super().__init__(**kw)
+        T = self.ops.law.free
+        self.WT_V = np.ascontiguousarray(kw["cm"].W_V[:, T].T)  # (K, n_V)
+        self._setup_creep(kw["Sinv_V"])
+
+    def _released(self, j: int, pred: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        ops, n, nv, c = self.ops, self.n, self.n_V, MAX_CONTACTS
+        gb = np.matmul(ops.Dk[j], pred[ops.xidx[j]][:, :, None])[:, :, 0]  # (K, 6) bridge side
+        T = self.law.free
+        y = self.WT_V @ pred[:nv] - ops.exc[0, j, T] - gb[:, c - 1]
+        yd = self.WT_V @ pred[n:n + nv] - gb[:, 2 * c - 1]  # (K2): g' + r'
+        return y, yd
 
 
 CreepLaw.compact_step = _CreepCompactLoop
+CreepLaw.large_step = _CreepLargeLoop
 
 
 def creep_law(cm: CoupledModel, scenario) -> CreepLaw:
