@@ -14,30 +14,15 @@ import math
 import numpy as np
 import pytest
 
-from vbi_exudyn import OutputRequest, Scenario, default_car3d, kmh, solve, table1_bridge
+from vbi_exudyn import Scenario, default_car3d, kmh, solve, table1_bridge
 from vbi_exudyn.solvers.exudyn_creep import SHE_LIMIT, shen_hedrick_elkins
-from vbi_exudyn.solvers.exudyn_solver import ExudynModel, ExudynOptions
+from vbi_exudyn.solvers.exudyn_solver import ExudynOptions
 from vbi_exudyn.specs.creep import CreepContact
 
 #: [-] straight smooth track: no creep force beyond this fraction of the static wheel load.
 #: Measured 1e-4 (5.6 N at 100 km/h: the leading wheelset's share of the deck's first lateral
 #: sway as it enters); a lateral creep force of 1e-3 W is the creep of 6 urad of yaw
 STRAIGHT_FORCE_FRACTION = 1e-3
-#: [-] the curving position against r0 l_a cos(cant) / (gamma R_c) (the issue's 5 %)
-CURVING_TOLERANCE = 5e-2
-#: [N/m] per axle box: the curving case's primary longitudinal stiffness, a thousandth of
-#: Zhai's 10 MN/m so that the wheelsets steer radially (its steering moment moves each
-#: wheelset by ~0.2 % of the pure-rolling position) ...
-SOFT_PRIMARY_STIFFNESS = 1e4
-#: [N s/m] ... and a primary longitudinal damper that keeps such free wheelsets stable (it acts
-#: on the yaw rates only: no force in the steady curve).  Without it (and with 10x the
-#: stiffness) the pre-run ends in a limit cycle at 60 km/h
-SOFT_PRIMARY_DAMPING = 1e6
-#: [s] the curving case's pre-run: the free wheelsets' bogie mode (about 32 m of wavelength) is
-#: lightly damped; measured at 120 km/h and relaxation_dt 0.1 s: 30 s leave the rear bogie's
-#: wheelsets 8-14 % off, 60 s within 0.7 % (16 s of wall time)
-CURVING_RELAXATION = 60.0
-CURVING_RELAXATION_DT = 0.1
 
 
 def test_shen_hedrick_elkins_law():
@@ -79,20 +64,11 @@ def test_straight_track_without_excitation_has_no_creep():
 @pytest.mark.slow
 def test_curving_position_is_pure_rolling():
     """Wheelsets free to steer on a balanced curve settle where they roll without longitudinal
-    creep: y = -r0 l_a cos(cant) / (gamma R_c), toward the outer rail, within 5 %."""
-    car = default_car3d()
-    ps, pd = car.primary_stiffness, car.primary_damping
-    car = dataclasses.replace(car, primary_stiffness=(SOFT_PRIMARY_STIFFNESS, ps[1], ps[2]),
-                              primary_damping=(SOFT_PRIMARY_DAMPING, pd[1], pd[2]))
-    sc = _scenario(2500.0, 120.0, car, front_start=-5.0, duration=0.01)
-    model = ExudynModel(sc, ExudynOptions(dt=1e-4, relaxation_time=CURVING_RELAXATION,
-                                          relaxation_dt=CURVING_RELAXATION_DT), OutputRequest())
-    model.relax()
-    q = np.asarray(model.system.mbs.systemData.GetODE2Coordinates())
-    y = np.array([0.5 * (q[ax.slip_ltg][1] + q[ax.slip_ltg][3]) for ax in model.system.axles])
-    law = sc.creep
-    closed = -car.wheel_radius * car.half_gauge * math.cos(sc.cant_angle) / (
-        law.conicity * sc.track_radius)
+    creep: y = -r0 l_a cos(cant) / (gamma R_c), toward the outer rail, within 5 %
+    (validation/registry.py's case, here so that a failure names the wheelsets)."""
+    from vbi_exudyn.validation.registry import CURVING_TOLERANCE, curving_positions
+
+    y, closed = curving_positions()
     assert np.all(np.abs(y / closed - 1.0) < CURVING_TOLERANCE), y / closed
 
 

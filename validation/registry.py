@@ -809,6 +809,69 @@ def _beam_frequency_cases() -> list[ValidationCase]:
         for name in bf.CASES]
 
 
+#: the pure-rolling curving case (Exudyn with creep): wheelsets free to steer on a balanced curve.
+#: Zhai's car with a primary longitudinal stiffness of 1e4 N/m per box (a thousandth of its own:
+#: the steering moment then moves a wheelset by ~0.2 % of the pure-rolling position) and a
+#: primary longitudinal damper of 1e6 N s/m that keeps the free wheelsets stable (no force in the
+#: steady curve); R = 2500 m balanced, 120 km/h; a 60 s pre-run at 0.1 s (the free wheelsets'
+#: bogie mode, ~32 m of wavelength, is lightly damped: 30 s left the rear ones 8-14 % off)
+CURVING_CASE = {"primary_stiffness_x": 1e4, "primary_damping_x": 1e6, "radius": 2500.0,
+                "speed_kmh": 120.0, "relaxation_time": 60.0, "relaxation_dt": 0.1}
+#: [-] the issue's 5 % on the curving position
+CURVING_TOLERANCE = 5e-2
+
+
+def curving_positions() -> tuple[np.ndarray, float]:
+    """The CURVING_CASE's wheelsets' lateral positions (4,) [m] at the end of Exudyn's pre-run
+    (relative to the rails, at the contact level) and the pure-rolling closed form
+    -r0 l_a cos(cant) / (gamma R_c) [m] (toward the outer rail)."""
+    import dataclasses
+
+    from vbi_exudyn import OutputRequest, Scenario, default_car3d, kmh, table1_bridge
+    from vbi_exudyn.solvers.exudyn_solver import ExudynModel, ExudynOptions
+    from vbi_exudyn.specs.creep import CreepContact
+
+    c = CURVING_CASE
+    car = default_car3d()
+    ps, pd = car.primary_stiffness, car.primary_damping
+    car = dataclasses.replace(car, primary_stiffness=(c["primary_stiffness_x"], ps[1], ps[2]),
+                              primary_damping=(c["primary_damping_x"], pd[1], pd[2]))
+    sc = Scenario(bridge=table1_bridge(radius=c["radius"], cant="balanced", elements_per_span=4),
+                  train=car, speed=kmh(c["speed_kmh"]), creep=CreepContact(),
+                  front_start=-car.length - 5.0, duration=0.01)
+    model = ExudynModel(sc, ExudynOptions(dt=1e-4, relaxation_time=c["relaxation_time"],
+                                          relaxation_dt=c["relaxation_dt"]), OutputRequest())
+    model.relax()
+    q = np.asarray(model.system.mbs.systemData.GetODE2Coordinates())
+    y = np.array([0.5 * (q[ax.slip_ltg][1] + q[ax.slip_ltg][3]) for ax in model.system.axles])
+    closed = -car.wheel_radius * car.half_gauge * math.cos(sc.cant_angle) / (
+        sc.creep.conicity * sc.track_radius)
+    return y, closed
+
+
+def _curving_case() -> Outcome:
+    y, closed = curving_positions()
+    err = np.abs(y / closed - 1.0)
+    return Outcome(float(err.max()), "y / closed form per wheelset: "
+                   + ", ".join(f"{v:.4f}" for v in y / closed)
+                   + f" (closed form {closed * 1e3:.3f} mm)")
+
+
+def _creep_cases() -> list[ValidationCase]:
+    c = CURVING_CASE
+    return [ValidationCase(
+        "exudyn_creep_curving_pure_rolling", "closed form",
+        "pure rolling on a curve: gamma y / r0 = -l_a / R, y = -r0 l_a / (gamma R) (Wickens, "
+        "Fundamentals of rail vehicle dynamics, 2003, Sec. 2.4)",
+        f"Exudyn with creep, Zhai's car with primary k_x = {c['primary_stiffness_x']:g} N/m and "
+        f"c_x = {c['primary_damping_x']:g} N s/m per box (wheelsets free to steer), R = "
+        f"{c['radius']:g} m balanced, {c['speed_kmh']:g} km/h: max over the wheelsets of "
+        "|y / closed form - 1| at the end of the pre-run", CURVING_TOLERANCE,
+        "the issue's 5 %; the residual steering moment of the soft primary moves a wheelset by "
+        "~0.2 %, the gravitational stiffness and spin by less (balanced cant, equal loads)",
+        _curving_case, quick=False)]
+
+
 def _cross_cases() -> list[ValidationCase]:
     from vbi_exudyn.validation import cross
 
@@ -958,6 +1021,7 @@ REGISTRY: list[ValidationCase] = [
 
 
     *_beam_frequency_cases(),
+    *_creep_cases(),
     *_cross_cases(),
 ]
 
