@@ -13,11 +13,16 @@ of the train (20 Hz low-pass, ``post.safety``) each:
   no prescribed hunting, the wheelsets' lateral motion and yaw follow from the creep forces):
   the Exudyn formulation, modal bridge (MODES_PER_SPAN modes per span, the grid's ten-car basis).
 
-Asserts (the whole crossing; --quick checks only finiteness): every peak is finite, the prescribed-hunting peak exceeds the one without hunting, and
-the creep run's peak lies below the prescribed-hunting one (the 3 mm of hunting are an upper
-bound the creep forces do not reach at this conicity and speed, below the car's critical speed).
+For the creep run it also prints the wheelsets' lateral motion: the peak lateral displacement
+relative to the track frame, the wavelength of the first wheelset's oscillation (its mean spacing of
+zero crossings over the second half of the run) and the peak Nadal Y/Q against its limit.
 
-    python models/viaduct_creep.py [--quick] [--dt S]
+Asserts (the whole crossing; --quick checks only finiteness): every peak is finite, the
+prescribed-hunting peak exceeds the one without hunting; at 350 km/h the creep run's peak
+exceeds the no-hunting one (Zhai's car is above its critical speed there, ~340 km/h: the
+hunting emerges, a limit cycle at the flanges).
+
+    python models/viaduct_creep.py [--quick] [--dt S] [--speed-kmh V] [--save FILE.npz]
 """
 
 from __future__ import annotations
@@ -28,7 +33,9 @@ import math
 import sys
 import time
 
-from vbi_exudyn import SolverOptions, solve
+import numpy as np
+
+from vbi_exudyn import SolverOptions, kmh, solve
 from vbi_exudyn.post.indices import CHINA_CARBODY_LATERAL_ACC_LIMIT
 from vbi_exudyn.post.safety import safety_checks
 from vbi_exudyn.solvers.exudyn_solver import ExudynOptions
@@ -38,6 +45,10 @@ SPANS, CARS = 8, 6  #: models/modal_convergence.py's viaduct
 DT = 5e-4  #: [s] its step (the README's 0.1 % on every excited peak)
 #: [-] Exudyn modal bridge: modes per span, the grid's ten-car share (120 modes on 7 spans)
 MODES_PER_SPAN = 120 / 7
+#: [m/s] Zhai's car's critical speed with CreepContact() on straight rigid track: 94.4 m/s from
+#: the eigenvalues (branch stab's analysis), the time simulations' onset 94.05 (condensation)
+#: and ~94.8 (Exudyn)
+ZHAI_CRITICAL_SPEED = 94.4
 #: --quick: spans, cars, duration [s] (a smoke test of the script)
 QUICK = {"spans": 2, "cars": 1, "duration": 0.1}
 #: the safety check read (post.safety: 20 Hz low-passed, the worst car)
@@ -62,13 +73,38 @@ def scenarios(quick: bool = False) -> dict:
             "creep": dataclasses.replace(hunting, hunting=None, creep=CreepContact())}
 
 
+def lateral_motion(result) -> dict[str, float]:
+    """The creep run's wheelsets: peak |lateral displacement| relative to the track frame [m]
+    (the recorded z; the rails' alignment is a few mm), the first wheelset's wavelength [m]
+    over the second half of the run, the peak Nadal Y/Q [-] (raw)."""
+    names = list(result.vehicle_dofs)
+    cols = [i for i, n in enumerate(names) if ".wheelset" in n and n.endswith(".z")]
+    z = result.vehicle_displacement[:, cols] + result.vehicle_equilibrium[cols]
+    t = result.t
+    half = t >= 0.5 * t[-1]
+    z1 = z[half, 0] - np.mean(z[half, 0])
+    crossings = np.flatnonzero(np.diff(np.sign(z1)) != 0)
+    period = (2.0 * np.mean(np.diff(t[half][crossings])) if len(crossings) > 2 else math.nan)
+    v = float(result.scenario.speed)
+    return {"wheelset_lateral_peak_m": float(np.max(np.abs(z))),
+            "wavelength_m": v * period,
+            "nadal_peak": float(np.nanmax(result.nadal_ratio())),
+            "nadal_limit": float(result.scenario.creep.nadal_limit)}
+
+
 def main(argv: list[str] | None = None) -> dict[str, float]:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="2 spans, 1 car, 0.1 s")
     ap.add_argument("--dt", type=float, default=DT, help=f"[s] time step (default {DT:g})")
+    ap.add_argument("--speed-kmh", type=float, default=None,
+                    help="[km/h] running speed (default the viaduct's 350)")
+    ap.add_argument("--save", default=None, help="write the creep run's Result here (.npz)")
     args = ap.parse_args(argv)
     out = {}
-    for name, sc in scenarios(args.quick).items():
+    runs = scenarios(args.quick)
+    if args.speed_kmh is not None:
+        runs = {k: dataclasses.replace(sc, speed=kmh(args.speed_kmh)) for k, sc in runs.items()}
+    for name, sc in runs.items():
         t0 = time.perf_counter()
         if sc.creep is None:
             r = solve(sc, "condensation", options=SolverOptions(dt=args.dt))
@@ -80,15 +116,22 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
         print(f"{name:20s} car-body lateral {out[name]:.3f} m/s^2 (limit "
               f"{CHINA_CARBODY_LATERAL_ACC_LIMIT:g}), {time.perf_counter() - t0:.0f} s",
               flush=True)
-    bad = [k for k, v in out.items() if not math.isfinite(v)]
+        if sc.creep is not None:
+            motion = lateral_motion(r)
+            out.update(motion)
+            print("    " + ", ".join(f"{k} {v:.4g}" for k, v in motion.items()), flush=True)
+            if args.save:
+                r.to_npz(args.save)
+    bad = [k for k in runs if not math.isfinite(out[k])]
     if bad:
         raise RuntimeError(f"viaduct_creep: {bad} not finite")
     if not args.quick and not out["prescribed hunting"] > out["no hunting"]:
         raise RuntimeError(f"viaduct_creep: the prescribed hunting should raise the car-body "
                            f"lateral acceleration ({out})")
-    if not args.quick and not out["creep"] < out["prescribed hunting"]:
-        raise RuntimeError(f"viaduct_creep: creep reaches the prescribed hunting's car-body "
-                           f"lateral acceleration ({out})")
+    above_critical = float(runs["creep"].speed) > ZHAI_CRITICAL_SPEED
+    if not args.quick and above_critical and not out["creep"] > out["no hunting"]:
+        raise RuntimeError(f"viaduct_creep: above the critical speed the emerging hunting should "
+                           f"raise the car-body lateral acceleration ({out})")
     return out
 
 
