@@ -181,10 +181,14 @@ def test_nadal_ratio_formula_and_check():
     assert check[0].worst == pytest.approx(r.nadal_ratio().max())
 
 
-def test_refusals():
-    with pytest.raises(ValueError, match="rigid normal"):
+def test_refusals(monkeypatch):
+    from vbi_exudyn.solvers import condensation
+
+    monkeypatch.setattr(condensation.solver, "DENSE_PROPAGATION_MAX_DOF", 0)
+    with pytest.raises(ValueError, match="compact path only"):
         solve(_scenario(contact=HertzContact(), duration=0.02), "condensation",
               options=SolverOptions(dt=DT / 4))
+    monkeypatch.undo()
     with pytest.raises(ValueError, match="explicitly"):
         solve(_scenario(duration=0.1, speed=kmh(30)), "condensation",
               options=SolverOptions(dt=0.01))
@@ -193,7 +197,7 @@ def test_refusals():
 
 
 #: [-] observed order the creep step must reach: the two-pass law is second order (measured
-#: 1.93 and 1.72 on these halvings; one pass gave 1.00, its saturation lagging a step)
+#: 1.93 and 1.73 on these halvings; one pass gave 1.00, its saturation lagging a step)
 CREEP_ORDER = 1.6
 
 
@@ -242,3 +246,44 @@ def test_case_summary_of_a_creep_run_keeps_its_columns():
     row = case_summary(solve(sc, "condensation", options=SolverOptions(dt=DT)), sc)
     assert tuple(row) == SUMMARY_KEYS
     assert math.isfinite(row["derail_factor_max"])
+
+
+def test_deck_reaction_of_a_longitudinal_creep_force_at_a_node():
+    """A wheel's longitudinal creep force F_x (on the wheel) loads the deck with -F_x along the
+    tangent at its rail head (y_r, z_r): at a node of a straight deck the generalised forces
+    are -F_x on u_X, -F_x z_r on r_Y and +F_x y_r on r_Z of that node, nothing elsewhere."""
+    sc = _scenario(front_start=0.0, duration=0.5)
+    cm = CoupledModel(sc)
+    law = CreepLaw(cm, sc)
+    node = 3
+    s_node = cm.fe.node_s[node]
+    t = s_node / cm.arc_rate  # the front wheelset over the node
+    fx = np.zeros((len(law.free), 2))
+    fx[0, 0] = 1e3  # the right wheel of the front wheelset
+    f = law.deck_force(t, fx)
+    y_r, z_r = law.rail_points[0, 0]
+    expected = np.zeros(cm.n_B)
+    for comp, value in ((0, -1e3), (4, -1e3 * z_r), (5, 1e3 * y_r)):
+        dof = np.flatnonzero((cm.fe.dof_node == node) & (cm.fe.dof_component == comp))
+        expected[dof] = value
+    np.testing.assert_allclose(f, expected, atol=1e-9 * 1e3)
+
+
+#: [-] Hertz against rigid normal contact with creep: the Hertz deflection (0.1 mm) changes the
+#: wheelsets' lateral and yaw motion by 1e-4 of it (measured 1.1e-4 .. 1.8e-4)
+HERTZ_RIGID_TOLERANCE = 1e-3
+
+
+def test_hertz_normal_contact_with_creep_follows_the_rigid_one():
+    """Creep beside Hertz's normal contact (the compact path): on the balanced curve the
+    wheelsets' lateral and yaw motion and the car body's are those of rigid normal contact to
+    1e-3 (the Hertz deflection is 1e-4 m), its normal rows the Hertz gaps."""
+    sc = _scenario(bridge=_bridge(radius=2500.0, cant="balanced"), duration=0.3)
+    rigid = solve(sc, "condensation", options=SolverOptions(dt=DT / 4))
+    hertz = solve(dataclasses.replace(sc, contact=HertzContact()), "condensation",
+                  options=SolverOptions(dt=DT / 4))
+    for name in ("wheelset1.z", "wheelset4.z", "car.z", "wheelset1.psi"):
+        a, b = _dof(rigid, name), _dof(hertz, name)
+        assert np.abs(a - b).max() <= HERTZ_RIGID_TOLERANCE * np.abs(a).max(), name
+    np.testing.assert_allclose(hertz.wheel_lateral_forces.sum(axis=-1),
+                               hertz.contact_forces[..., 2], rtol=1e-12, atol=1e-9)
