@@ -376,7 +376,8 @@ LINEARISED_GRID = [dataclasses.replace(c, contact="linearised") for c in GRID]
 #: tests/test_validation_registry.py): one per kind of difference -- straight track, a curve
 #: with each cant and excitations, the known large-roll difference, ten cars on many spans --
 #: under rigid contact, and the same kinds under elastic contact (balanced cant smooth, where
-#: the unilateral pre-run once let wheels hop off; the refusal of the large-roll case)
+#: the unilateral pre-run once let wheels hop off; the refusal of the large-roll case), and
+#: creep on a curve with irregularities)
 QUICK = frozenset({"straight-1car-300kmh-nocant", "R2500-1car-300kmh-balanced-excited",
                    "R10000-1car-300kmh-nocant-excited", "R2500-1car-300kmh-nocant",
                    "R10000-7span-10car-300kmh-nocant",
@@ -384,7 +385,8 @@ QUICK = frozenset({"straight-1car-300kmh-nocant", "R2500-1car-300kmh-balanced-ex
                    "R2500-1car-300kmh-balanced-excited-hertz",
                    "R10000-1car-300kmh-nocant-excited-hertz", "R2500-1car-300kmh-nocant-hertz",
                    "R10000-1car-300kmh-nocant-excited-linearised",
-                   "R10000-7span-10car-300kmh-nocant-hertz"})
+                   "R10000-7span-10car-300kmh-nocant-hertz",
+                   "R10000-1car-300kmh-balanced-excited-creep"})
 
 
 # ----------------------------------------------------------------------------- the beam bridge
