@@ -23,6 +23,11 @@ What is built (docs/exudyn_formulation.md has the derivation and the measurement
   part from the FE shape functions at the moving position) and the offsets (the ideal rail
   geometry) are rewritten in a pre-step user function for the END of the step; the contact
   forces are the constraint multipliers.
+* **Creep** (``Scenario.creep``) -- the wheelset's tie frees its yaw, the tangential row is
+  replaced by a longitudinal and a lateral force row per wheel with a massless slip coordinate
+  each, and the creep law (Kalker, Shen-Hedrick-Elkins, the cone's normal force, flange) is a
+  user-function ``ObjectGenericODE2`` per axle; the reactions reach the deck through the same
+  rows (:mod:`~vbi_exudyn.solvers.exudyn_creep`).
 * **Integration** -- Exudyn's implicit generalized-alpha (index 3, spectral radius 0.6),
   Jacobian refreshed every step.
 * **Initial state** -- a damped pre-run on rigid track of the same curvature, from t = -T_pre
