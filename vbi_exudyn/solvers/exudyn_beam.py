@@ -21,14 +21,20 @@ Choices, measured (docs/exudyn_formulation.md):
   elements per span and no locking shows (it would raise the frequencies with mesh refinement).
 * The Euler-Bernoulli FE has no rotary inertia of bending; the element needs some (its mass
   matrix is singular without): ``ROTARY_INERTIA_FRACTION`` of rho I.
-* Damping: beta K as one ``ObjectGenericODE2`` per element whose damping matrix is beta times
-  Exudyn's own tangent stiffness of that element at rest (``element_stiffness``; the
+* Damping: one ``ObjectGenericODE2`` per element with damping matrix beta K_e + alpha M_e:
+  K_e Exudyn's own tangent stiffness of that element at rest (``element_stiffness``; the
   ``BeamSection.dampingMatrix`` is not used by this element in exudyn 1.13.6: measured, the
-  modal damping of the linearised system was the alpha part alone), beta k_p on the pier
-  springs; alpha M as a lumped mass-proportional damper per node (alpha x the node's share of
-  m and of the section's inertia, against the ground, in the node frame): Exudyn has no
-  consistent mass-proportional damping for its beams.  For a mode well resolved by the mesh
-  the lumped and consistent mass give the same modal mass to O(h^2).
+  modal damping of the linearised system was the alpha part alone), M_e lumped (each node
+  half the element's m and section inertia, the rotations through the Tait-Bryan tangent map:
+  ``lumped_mass_damping``; Exudyn has no consistent mass-proportional damping for its beams;
+  for a mode well resolved by the mesh the lumped and consistent mass give the same modal mass
+  to O(h^2)); beta k_p on the pier springs.
+* Contact windows: a connector's ``MarkerObjectODE2Coordinates`` costs O(n^2) per evaluation
+  in the n coordinates of its host, so the contact rows act on windows of
+  ``CONTACT_WINDOW_ELEMENTS`` elements (``contact_windows``; exudyn_build gives every axle one
+  connector per window, the one under the wheel active).
+* Newton: relative tolerance ``NEWTON_RELATIVE_TOLERANCE`` and an absolute one at the
+  residual's round-off floor (``newton_absolute_tolerance``).
 
 The wheel-rail coupling reads the element's own kinematics.  Exudyn's 2-node element
 interpolates position and rotation together on SE(3) (a screw between the nodes' frames), so a
@@ -73,6 +79,31 @@ DEFAULT_BEAM_ELEMENTS_PER_SPAN = 80
 #: on the embankment (small first residuals: the main job stalled at 1e-7).  1e-6 keeps a
 #: factor of ~10 above the floor
 NEWTON_RELATIVE_TOLERANCE = 1e-6
+#: [-] elements per contact window (:func:`contact_windows`).  Exudyn's
+#: ``MarkerObjectODE2Coordinates`` gives its connector an n x n identity Jacobian at every
+#: evaluation (CMarkerObjectODE2Coordinates.cpp ``SetScalarMatrix``) and the connector
+#: multiplies its rows into it (n_c n^2), so a contact over all n bridge coordinates costs
+#: O(n^2) per Newton iteration: measured (a chain of 6-coordinate nodes, 4 three-row
+#: connectors, one run each) 8.6 ms per step at n = 486 and 59 ms at n = 966, against 0.2 ms
+#: with hosts over 9 nodes.  Every axle then has one connector per window (one active); an
+#: inactive connector still costs its marker and ~2-3 us per evaluation, so the windows may
+#: not be too many either: 4 axles on 80 / 160 elements were fastest at 4-8 elements per
+#: window, 40 axles on 560 elements at 8 (27.5 ms per step; 4: 67, 16: 33); the ten-car
+#: beam model itself (0.005 s, CPU) 7.1 / 10.0 / 9.6 steps/s at 4 / 8 / 16
+CONTACT_WINDOW_ELEMENTS = 8
+#: [-] Exudyn's absolute Newton tolerance with the beam bridge in units of its round-off floor
+#: (:func:`newton_absolute_tolerance`).  The floor is the shear strain's round-off times the
+#: stiffened shear stiffness k G A: eps from the nodes' rotations, and eps |r_perp| / L from
+#: the absolute node positions across the deck axis (the chord's sagitta on a curve), summed
+#: over the nodes; scale eps k G A sqrt(sum_n (1 + (r_perp,n / L)^2)).  Measured floors (their
+#: scale): main job (k G A = 9.1e14 N, eps k G A = 0.20 N) 0.2-0.35 at 80 elements per span
+#: (scale 1.8 N), 0.3-0.5 at 160 (2.6 N); seven spans R = 5000 m, 80 elements (sagitta up to
+#: 4.4 m) 23-35 (27 N).  The relative goal alone sat on it: at 160 elements 1.1-1.8e-6 of a
+#: step's first residual (2.6e5) against 1e-6, 25 iterations and a halved step (8269 iterations
+#: and 125 rejected steps in 100 steps); at 80 up to 1.1e-6 (single steps halved at random:
+#: one in the main job's last millisecond kicked the contact forces by 0.4 kN); seven spans
+#: 3.5e-5 (the crossing's first step failed).  Two units: tens of N on ~1e6 N of axle loads
+NEWTON_ROUNDOFF_UNITS = 2.0
 #: [-] the same floor in Exudyn's static solver (tests: static deflection)
 STATIC_RELATIVE_TOLERANCE = 1e-7
 #: [Hz] eigenvalues at or below this are rigid-body (zero) modes of the eigen-solver's
@@ -148,6 +179,52 @@ def beam_mesh(bridge, elements_per_span: int) -> BeamMesh:
                     support_nodes=tuple(supports), radius=R)
 
 
+@dataclass(frozen=True)
+class ContactWindows:
+    """Windows of consecutive elements over the beam chain: each hosts the contact rows of
+    the axles on it (exudyn_build: one connector per axle and window, the one under the
+    wheel active)."""
+
+    first_node: np.ndarray  #: (n_w,) first node of each window
+    element_window: np.ndarray  #: (n_elements,) the window that holds each element whole
+    elements: int  #: [-] elements per window (its nodes: elements + 1)
+
+    @property
+    def n_windows(self) -> int:
+        return len(self.first_node)
+
+    @property
+    def node_window(self) -> np.ndarray:
+        """(n_nodes,) one window of each node, holding it (a node two windows share belongs
+        to the first): where a nodal load is put."""
+        return np.append(self.element_window, self.element_window[-1])
+
+
+def newton_absolute_tolerance(mesh: BeamMesh, section,
+                              shear_stiffening: float = SHEAR_STIFFENING) -> float:
+    """[N] the absolute Newton tolerance of the beam bridge on ``mesh`` with ``section``:
+    ``NEWTON_ROUNDOFF_UNITS`` x its round-off floor's scale eps k G A sqrt(sum_n (1 +
+    (r_perp,n / L)^2)), r_perp,n the node's reference position across its own tangent, L the
+    shortest element (``NEWTON_ROUNDOFF_UNITS`` has the measurements)."""
+    kGA = shear_stiffening * section.shear_modulus * section.A
+    t = mesh.frames(mesh.node_s)[:, :, 0]  # (n, 3) tangents
+    r = mesh.node_xyz
+    perp = np.linalg.norm(r - np.sum(r * t, axis=1)[:, None] * t, axis=1)
+    scale = math.sqrt(float(np.sum(1.0 + (perp / mesh.chord.min()) ** 2)))
+    return NEWTON_ROUNDOFF_UNITS * float(np.finfo(float).eps) * kGA * scale
+
+
+def contact_windows(n_elements: int, width: int = CONTACT_WINDOW_ELEMENTS) -> ContactWindows:
+    """Windows of ``width`` consecutive elements over a chain of ``n_elements``, the last
+    one moved back to end at the chain's end (it then overlaps its neighbour), so that every
+    element lies whole in the window ``element_window`` names."""
+    w = min(int(width), int(n_elements))
+    n_w = -(-int(n_elements) // w)
+    return ContactWindows(first_node=np.minimum(np.arange(n_w) * w, n_elements - w),
+                          element_window=np.minimum(np.arange(n_elements) // w, n_w - 1),
+                          elements=w)
+
+
 def support_axes(n_supports: int, k: int, sprung_piers: bool) -> tuple[int, ...]:
     """Constrained axes of support ``k`` of ``n_supports`` in its own frame (Supports spec)."""
     if k == 0:
@@ -211,8 +288,9 @@ class BeamItems:
     elements: tuple[int, ...]  #: ObjectBeamGeometricallyExact per element
     supports: tuple[int, ...]  #: ObjectJointGeneric per support
     springs: tuple[int, ...]  #: pier spring-dampers
-    mass_dampers: tuple[int, ...]  #: lumped alpha M dampers (empty when alpha = 0)
-    stiffness_dampers: tuple[int, ...]  #: beta K_e dampers per element (empty when beta = 0)
+    #: per element, ObjectGenericODE2 of damping beta K_e + alpha M_e (lumped); empty when
+    #: alpha = beta = 0
+    dampers: tuple[int, ...]
     rayleigh: tuple[float, float]  #: (alpha [1/s], beta [s]) of the spec's damping
 
 
@@ -233,14 +311,17 @@ def add_beam_bridge(mbs, exu, ii, bridge, *, elements_per_span: int,
     elements = tuple(mbs.AddObject(ii.ObjectBeamGeometricallyExact(
         nodeNumbers=[nodes[e], nodes[e + 1]], length=float(mesh.chord[e]), sectionData=bs))
         for e in range(mesh.n_elements))
-    stiffness_dampers = []
-    if beta:  # beta K_e of Exudyn's own element stiffness, one ObjectGenericODE2 per element
+    dampers = []
+    if alpha or beta:  # C_e = beta K_e + alpha M_e (lumped), one ObjectGenericODE2 per element
+        lumped = lumped_mass_damping(mesh, sec)
         for e in range(mesh.n_elements):
-            Ke = element_stiffness(exu, ii, mesh, e, bs)
+            De = alpha * lumped[e]
+            if beta:
+                De = De + beta * element_stiffness(exu, ii, mesh, e, bs)
             zero = _container(exu, np.zeros((12, 12)))
-            stiffness_dampers.append(mbs.AddObject(ii.ObjectGenericODE2(
+            dampers.append(mbs.AddObject(ii.ObjectGenericODE2(
                 nodeNumbers=[nodes[e], nodes[e + 1]], massMatrix=zero, stiffnessMatrix=zero,
-                dampingMatrix=_container(exu, beta * Ke))))
+                dampingMatrix=_container(exu, De))))
     ground = mbs.AddObject(ii.ObjectGround())
     kp = bridge.supports.pier_horizontal_stiffness
     n_sup = len(mesh.support_nodes)
@@ -257,25 +338,8 @@ def add_beam_bridge(mbs, exu, ii, bridge, *, elements_per_span: int,
             springs.append(mbs.AddObject(ii.ObjectConnectorRigidBodySpringDamper(
                 markerNumbers=[mg, mn], stiffness=np.diag([kp, 0.0, kp, 0.0, 0.0, 0.0]),
                 damping=beta * np.diag([kp, 0.0, kp, 0.0, 0.0, 0.0]))))
-    dampers = []
-    if alpha:
-        rho = sec.mass_per_length / sec.A
-        share = np.zeros(mesh.n_nodes)  # [m] each node's half of its elements
-        share[:-1] += 0.5 * mesh.chord
-        share[1:] += 0.5 * mesh.chord
-        per_length = np.array([sec.mass_per_length] * 3 + [
-            sec.polar_mass, ROTARY_INERTIA_FRACTION * rho * sec.Iy,
-            ROTARY_INERTIA_FRACTION * rho * sec.Iz])
-        for n in range(mesh.n_nodes):
-            mg = mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=ground, localHT=exu.HT(
-                rotation=A[n], translation=mesh.node_xyz[n])))
-            mn = mbs.AddMarker(ii.MarkerNodeRigid(nodeNumber=nodes[n]))
-            dampers.append(mbs.AddObject(ii.ObjectConnectorRigidBodySpringDamper(
-                markerNumbers=[mg, mn], stiffness=np.zeros((6, 6)),
-                damping=np.diag(alpha * share[n] * per_length))))
     return BeamItems(mesh=mesh, nodes=nodes, elements=elements, supports=tuple(supports),
-                     springs=tuple(springs), mass_dampers=tuple(dampers),
-                     stiffness_dampers=tuple(stiffness_dampers),
+                     springs=tuple(springs), dampers=tuple(dampers),
                      rayleigh=(float(alpha), float(beta)))
 
 
@@ -283,6 +347,27 @@ def _container(exu, A: np.ndarray):
     mc = exu.MatrixContainer()
     mc.SetWithDenseMatrix(np.asarray(A, dtype=float), useDenseMatrix=False)
     return mc
+
+
+def lumped_mass_damping(mesh: BeamMesh, section) -> np.ndarray:
+    """(n_elements, 12, 12) each element's lumped mass over its two nodes' coordinates (half
+    its length's m and section inertia diag(polar mass, f rho Iy, f rho Iz) at each node): the
+    translations m I, the rotations ``G^T A J A^T G`` (J in the node frame A, G the Tait-Bryan
+    tangent map: what a rotational damper of J in the node frame exerts on the angle rates,
+    linearised at rest)."""
+    rho = section.mass_per_length / section.A
+    J = np.diag([section.polar_mass, ROTARY_INERTIA_FRACTION * rho * section.Iy,
+                 ROTARY_INERTIA_FRACTION * rho * section.Iz])
+    A = node_frames(mesh.node_angle)
+    G = rotation_tangents(node_angles(mesh.node_angle))
+    per_node = np.zeros((mesh.n_nodes, 6, 6))  # per unit length
+    per_node[:, :3, :3] = section.mass_per_length * np.eye(3)
+    per_node[:, 3:, 3:] = np.einsum("nji,njk,kl,nml,nmp->nip", G, A, J, A, G)
+    out = np.zeros((mesh.n_elements, 12, 12))
+    half = 0.5 * mesh.chord[:, None, None]
+    out[:, :6, :6] = half * per_node[:-1]
+    out[:, 6:, 6:] = half * per_node[1:]
+    return out
 
 
 def element_stiffness(exu, ii, mesh: BeamMesh, e: int, section) -> np.ndarray:
@@ -474,8 +559,9 @@ class BeamRows:
         return out.reshape(-1, self.n_coord)
 
 
-__all__ = ["BeamItems", "BeamMesh", "BeamRows", "DEFAULT_BEAM_ELEMENTS_PER_SPAN",
-           "NEWTON_RELATIVE_TOLERANCE", "STATIC_RELATIVE_TOLERANCE",
-           "ROTARY_INERTIA_FRACTION", "SHEAR_STIFFENING", "add_beam_bridge", "beam_frequencies",
-           "beam_mesh", "beam_rayleigh", "beam_section", "node_frames", "rotation_tangents",
-           "support_axes"]
+__all__ = ["CONTACT_WINDOW_ELEMENTS", "DEFAULT_BEAM_ELEMENTS_PER_SPAN",
+           "NEWTON_RELATIVE_TOLERANCE", "NEWTON_ROUNDOFF_UNITS", "ROTARY_INERTIA_FRACTION",
+           "SHEAR_STIFFENING", "STATIC_RELATIVE_TOLERANCE", "BeamItems", "BeamMesh", "BeamRows",
+           "ContactWindows", "add_beam_bridge", "beam_frequencies", "beam_mesh", "beam_rayleigh",
+           "beam_section", "contact_windows", "lumped_mass_damping", "newton_absolute_tolerance",
+           "node_frames", "rotation_tangents", "support_axes"]
