@@ -22,7 +22,11 @@ prescribed-hunting peak exceeds the one without hunting; at 350 km/h the creep r
 exceeds the no-hunting one (Zhai's car is above its critical speed there, ~340 km/h: the
 hunting emerges, a limit cycle at the flanges).
 
-    python models/viaduct_creep.py [--quick] [--dt S] [--speed-kmh V] [--save FILE.npz]
+Writes ``viaduct_creep.png`` to ``--out``: the three peaks against the limit, and the creep
+run's front wheelset's lateral displacement.
+
+    python models/viaduct_creep.py [--quick] [--out DIR] [--dt S] [--speed-kmh V]
+                                   [--save FILE.npz]
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ import dataclasses
 import math
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -92,6 +97,31 @@ def lateral_motion(result) -> dict[str, float]:
             "nadal_limit": float(result.scenario.creep.nadal_limit)}
 
 
+def plot(peaks: dict[str, float], creep_result, path: Path) -> None:
+    """The three peaks against the limit; the creep run's front wheelset's lateral motion."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+    names = ["prescribed hunting", "no hunting", "creep"]
+    ax[0].bar(names, [peaks[k] for k in names], color=["C1", "C0", "C2"])
+    ax[0].axhline(CHINA_CARBODY_LATERAL_ACC_LIMIT, color="C3", ls="--", label="limit")
+    ax[0].set(ylabel="peak car-body lateral acceleration [m/s^2] (20 Hz)")
+    ax[0].legend()
+    names_v = list(creep_result.vehicle_dofs)
+    k = names_v.index("vehicle0.wheelset1.z")
+    z = creep_result.vehicle_displacement[:, k] + creep_result.vehicle_equilibrium[k]
+    ax[1].plot(creep_result.t, 1e3 * z, lw=0.8)
+    ax[1].set(xlabel="t [s]", ylabel="front wheelset lateral [mm]",
+              title="creep: the front wheelset's lateral motion")
+    for a in ax:
+        a.grid(alpha=0.3)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main(argv: list[str] | None = None) -> dict[str, float]:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="2 spans, 1 car, 0.1 s")
@@ -99,6 +129,7 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     ap.add_argument("--speed-kmh", type=float, default=None,
                     help="[km/h] running speed (default the viaduct's 350)")
     ap.add_argument("--save", default=None, help="write the creep run's Result here (.npz)")
+    ap.add_argument("--out", default="out/viaduct_creep", help="output folder of the figure")
     args = ap.parse_args(argv)
     out = {}
     runs = scenarios(args.quick)
@@ -120,8 +151,12 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
             motion = lateral_motion(r)
             out.update(motion)
             print("    " + ", ".join(f"{k} {v:.4g}" for k, v in motion.items()), flush=True)
+            creep_result = r
             if args.save:
                 r.to_npz(args.save)
+    out_dir = Path(args.out)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    plot(out, creep_result, out_dir / "viaduct_creep.png")
     bad = [k for k in runs if not math.isfinite(out[k])]
     if bad:
         raise RuntimeError(f"viaduct_creep: {bad} not finite")
