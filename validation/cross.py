@@ -496,8 +496,11 @@ KNOWN_DIFFERENCES = {
                      "R10000-1car-300kmh-nocant-creep",
                      "R2500-1car-300kmh-balanced-creep"), CREEP_RAIL_VELOCITY),
     "R10000-1car-300kmh-nocant-excited-creep": (
-        CREEP_RAIL_VELOCITY + "; and open: car-body lateral 0.146 of its own peak, 0.134 "
-        "without the rail's longitudinal velocity (not that cause; not followed up)"),
+        CREEP_RAIL_VELOCITY + "; and open: car-body lateral 0.146 of its own peak (0.068 "
+        "m/s^2), 0.134 without the rail's longitudinal velocity (not that cause): the "
+        "histories agree to 1e-3 m/s^2 until 0.15 s and part by 8e-3 in the window's last "
+        "50 ms; the car body rolls 0.05 rad uncanted (the linearised car's second-order roll, "
+        "as LARGE_ROLL, is a suspect, not shown)"),
 }
 
 
