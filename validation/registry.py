@@ -939,6 +939,15 @@ def _hunting_cases() -> list[ValidationCase]:
             "car and the creep coefficients): measured 3.6e-3 (the condensation solver's "
             "suspension and contact kinematics are its own)",
             _hunting(lambda: hunting.bridge_solver_case("condensation")), quick=False),
+        ValidationCase(
+            "car_hunting_exudyn_vs_eigenvalues", "formulation",
+            "the Exudyn formulation with creep (Exudyn's rigid bodies, its own creep law, "
+            "solvers/exudyn_creep.py) against stability.whole_car's eigenvalues",
+            "as car_hunting_condensation_vs_eigenvalues: |onset speed of the front "
+            "wheelset's growth / critical speed from the eigenvalues - 1|", 5e-2,
+            "5 %, as for the time simulation's onset; the two share only the parameters: "
+            "measured 5.5e-3 (onset 93.876 m/s against 94.396 m/s; 16 s)",
+            _hunting(lambda: hunting.bridge_solver_case("exudyn")), quick=False),
     ]
 
 
