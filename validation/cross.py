@@ -223,6 +223,14 @@ REFUSED: dict[str, str] = dict.fromkeys(
     (f"{case}-{law}" for case in ("R2500-1car-300kmh-nocant", "R2500-3car-300kmh-nocant",
                                   "R2500-1car-300kmh-nocant-excited")
      for law in ("hertz", "linearised")), NO_UNILATERAL_EQUILIBRIUM)
+#: ... and with creep: its law needs every wheel loaded in the static equilibrium (measured: the
+#: condensation solver's linearised car has -285 N on an inner wheel and refuses; Exudyn runs)
+NO_LOADED_EQUILIBRIUM = ("0.28 g unbalanced (R = 2500 m, 300 km/h, no cant) with creep: the "
+                         "condensation solver's linearised car holds an inner wheel in tension "
+                         "(-285 N) in the static equilibrium and its creep law refuses it; "
+                         "Exudyn's absolute model runs it")
+REFUSED.update(dict.fromkeys(("R2500-1car-300kmh-nocant-creep",
+                              "R2500-1car-300kmh-nocant-excited-creep"), NO_LOADED_EQUILIBRIUM))
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -242,6 +250,10 @@ class Case:
     #: [-] Exudyn's bridge when it is not the default of the case: "beam" = Exudyn's own beam
     #: elements (solvers/exudyn_beam.py), which share nothing with the package's FE
     bridge_model: str = ""
+    #: [-] the lateral contact: False = the paper's tangential constraint, True = creep forces
+    #: (``CreepContact()``, both formulations, CREEP_GRID); with ``excited`` the rail
+    #: irregularities only (the hunting emerges: ``Scenario.creep`` refuses a prescribed one)
+    creep: bool = False
 
     @property
     def id(self) -> str:
@@ -252,7 +264,9 @@ class Case:
         tail = "-excited" if self.excited else ""
         law = "" if self.contact == "rigid" else f"-{self.contact}"
         model = f"-{self.bridge_model}" if self.bridge_model else ""
-        return f"{geo}{span}-{self.vehicles}car-{self.speed_kmh:.0f}kmh-{cant}{tail}{law}{model}"
+        creep = "-creep" if self.creep else ""
+        return (f"{geo}{span}-{self.vehicles}car-{self.speed_kmh:.0f}kmh-{cant}{tail}{law}{model}"
+                f"{creep}")
 
     @property
     def contact_cutoff_hz(self) -> float | None:
@@ -362,7 +376,8 @@ LINEARISED_GRID = [dataclasses.replace(c, contact="linearised") for c in GRID]
 #: tests/test_validation_registry.py): one per kind of difference -- straight track, a curve
 #: with each cant and excitations, the known large-roll difference, ten cars on many spans --
 #: under rigid contact, and the same kinds under elastic contact (balanced cant smooth, where
-#: the unilateral pre-run once let wheels hop off; the refusal of the large-roll case)
+#: the unilateral pre-run once let wheels hop off; the refusal of the large-roll case), and
+#: creep on a curve with irregularities)
 QUICK = frozenset({"straight-1car-300kmh-nocant", "R2500-1car-300kmh-balanced-excited",
                    "R10000-1car-300kmh-nocant-excited", "R2500-1car-300kmh-nocant",
                    "R10000-7span-10car-300kmh-nocant",
@@ -370,7 +385,8 @@ QUICK = frozenset({"straight-1car-300kmh-nocant", "R2500-1car-300kmh-balanced-ex
                    "R2500-1car-300kmh-balanced-excited-hertz",
                    "R10000-1car-300kmh-nocant-excited-hertz", "R2500-1car-300kmh-nocant-hertz",
                    "R10000-1car-300kmh-nocant-excited-linearised",
-                   "R10000-7span-10car-300kmh-nocant-hertz"})
+                   "R10000-7span-10car-300kmh-nocant-hertz",
+                   "R10000-1car-300kmh-balanced-excited-creep"})
 
 
 # ----------------------------------------------------------------------------- the beam bridge
@@ -410,8 +426,19 @@ BEAM_GRID = [Case(radius=math.inf, vehicles=1, speed_kmh=300.0, cant=0.0, bridge
                   bridge_model="beam"),
              Case(radius=10000.0, vehicles=3, speed_kmh=100.0, cant=0.0, bridge_model="beam")]
 GRID = GRID + BEAM_GRID
-#: every case over every contact law (the beam-bridge cases under the paper's rigid contact)
-CONTACT_GRID = GRID + HERTZ_GRID + LINEARISED_GRID
+#: creep (``CreepContact()`` in both formulations, Scenario.creep): the grid's curved cases of
+#: one car at 300 km/h, smooth and excited (irregularities only: the hunting emerges), both
+#: cants, under rigid contact; and the straight excited case (the lateral forces then come from
+#: the alignment alone)
+CREEP_GRID = ([Case(radius=radius, vehicles=1, speed_kmh=300.0, cant=cant, excited=excited,
+                    creep=True)
+               for radius in (2500.0, 10000.0) for cant in (0.0, "balanced")
+               for excited in (False, True)]
+              + [Case(radius=math.inf, vehicles=1, speed_kmh=300.0, cant=0.0, excited=True,
+                      creep=True)])
+#: every case over every contact law (the beam-bridge cases under the paper's rigid contact),
+#: and the creep cases
+CONTACT_GRID = GRID + HERTZ_GRID + LINEARISED_GRID + CREEP_GRID
 #: the beam cases outside a tolerance, measured (one run each, 80 / 40 elements; docs/
 #: exudyn_formulation.md "The beam bridge").  Not modelling differences whose cause is shown,
 #: as LARGE_ROLL: open findings, kept visible as strict expected failures (a pass means a
@@ -446,6 +473,37 @@ KNOWN_DIFFERENCES = {
 }
 
 
+#: the creep cases outside a tolerance, measured (fast windows, dt 1e-4; docs/
+#: exudyn_formulation.md "Creep").  A modelling difference whose cause is shown: the
+#: condensation solver's longitudinal creepage (its (K1)) leaves out the rail head's own
+#: longitudinal velocity (the deck's bending rotation rate times the rail's height above the
+#: shear centre), which Exudyn's creep keeps (the rail's material velocity at the contact); the
+#: longitudinal creep forces' couple on the deck then differs and with it the deck's radial
+#: response, judged on its floor (1 % of the vertical peak: ~0.1-0.3 um).  With Exudyn's
+#: longitudinal creepage taken from the wheel alone (an experiment) R10000 balanced, R10000
+#: uncanted and straight excited pass on every quantity (bridge.radial 1.54e-2 / 1.64e-2 /
+#: 1.32e-2 -> 1.39e-3 / 1.41e-3 / 3.6e-4)
+CREEP_RAIL_VELOCITY = ("the condensation solver's longitudinal creepage leaves out the rail "
+                       "head's longitudinal velocity (deck bending rotation rate x rail height), "
+                       "Exudyn keeps it: the longitudinal couple on the deck differs, bridge "
+                       "radial 0.75-2.2e-2 of its floor (~0.1-0.3 um), deck_acc.radial up to "
+                       "2.8e-2; without it in Exudyn (an experiment) every quantity passes")
+KNOWN_DIFFERENCES = {
+    **KNOWN_DIFFERENCES,
+    **dict.fromkeys(("straight-1car-300kmh-nocant-excited-creep",
+                     "R10000-1car-300kmh-balanced-creep",
+                     "R10000-1car-300kmh-balanced-excited-creep",
+                     "R10000-1car-300kmh-nocant-creep",
+                     "R2500-1car-300kmh-balanced-creep"), CREEP_RAIL_VELOCITY),
+    "R10000-1car-300kmh-nocant-excited-creep": (
+        CREEP_RAIL_VELOCITY + "; and open: car-body lateral 0.146 of its own peak (0.068 "
+        "m/s^2), 0.134 without the rail's longitudinal velocity (not that cause): the "
+        "histories agree to 1e-3 m/s^2 until 0.15 s and part by 8e-3 in the window's last "
+        "50 ms; the car body rolls 0.05 rad uncanted (the linearised car's second-order roll, "
+        "as LARGE_ROLL, is a suspect, not shown)"),
+}
+
+
 def case_named(name: str) -> Case:
     """The grid case with id ``name`` (either contact law)."""
     for case in CONTACT_GRID:
@@ -475,6 +533,11 @@ def scenario(case: Case, *, fast: bool):
     train = car if case.vehicles == 1 else Train.uniform(car, case.vehicles)
     excitations = ({"irregularities": Irregularities(seed=PROFILE_SEED),
                     "hunting": Hunting(seed=HUNTING_SEED)} if case.excited else {})
+    if case.creep:
+        from vbi_exudyn.specs.creep import CreepContact
+
+        excitations.pop("hunting", None)
+        excitations["creep"] = CreepContact()
     if case.contact != "rigid":
         excitations["contact"] = HertzContact(linearised=case.contact == "linearised")
     bridge, v = _bridge(case, fast=fast), kmh(case.speed_kmh)
@@ -652,6 +715,7 @@ __all__ = ["BEAM_GRID", "BEAM_START_SKIP", "CONTACT_FILTER_HZ", "DECK_ACCELERATI
            "DECK_ACCELERATION_TOLERANCE", "DECK_RADIAL_FLOOR",
            "DT", "EXCITED_START_SKIP", "GRID", "KNOWN_DIFFERENCES",
            "LATERAL_ACCELERATION_SCALE", "QUICK", "HERTZ_GRID", "LINEARISED_GRID", "CONTACT_GRID",
+           "CREEP_GRID",
            "CONTACT_LAWS", "REFUSED",
            "START_SKIP", "TOLERANCES", "Case",
            "CrossRun", "CrossValidationError", "case_named", "check", "differences", "run", "scenario",

@@ -611,7 +611,7 @@ def _cross_case(name: str) -> Outcome:
 
 def _refused_case(case) -> Outcome:
     """A grid case the condensation solver refuses (``cross.REFUSED``): the refusal is run and
-    checked (a ValueError that names the contact law), and the case stays a known difference,
+    checked (a ValueError that names the contact or the creep law), and the case stays a known difference,
     outside every tolerance; if the solver ran it, the case would report an unexpected pass."""
     from vbi_exudyn import SolverOptions, solve
     from vbi_exudyn.validation import cross
@@ -619,7 +619,7 @@ def _refused_case(case) -> Outcome:
     try:
         solve(cross.scenario(case, fast=True), "condensation", options=SolverOptions(dt=cross.DT))
     except ValueError as e:
-        if "Scenario.contact" not in str(e):
+        if "Scenario.contact" not in str(e) and "Scenario.creep" not in str(e):
             raise
         return Outcome(math.inf, f"refused by the condensation solver as expected: {e}",
                        errors=dict.fromkeys(case.quantities, math.inf), worst=case.quantities[0])
@@ -665,9 +665,14 @@ def _cross_description(case) -> tuple[str, str, str]:
     law = {"rigid": "rigid contact (the paper's)",
            "hertz": "elastic Hertz contact (HertzContact())",
            "linearised": "linearised Hertz contact (HertzContact(linearised=True))"}[case.contact]
+    if case.creep:
+        law += ("; creep forces instead of the tangential constraint (CreepContact(): Kalker, "
+                "Shen-Hedrick-Elkins, the cone's normal force, flange), wheelset yaw a DOF")
+    rails = (("irregularities (the hunting emerges)" if case.creep else
+              "irregularities + hunting") if case.excited else "smooth track")
     source = (f"cross-validation grid (validation/cross.py): Exudyn vs condensation, {case.vehicles} "
               f"car(s), {case.speed_kmh:g} km/h, {bridge}, "
-              f"{'irregularities + hunting' if case.excited else 'smooth track'}, {law}, "
+              f"{rails}, {law}, "
               f"{case.duration:g} s window, dt = {cross.DT:g} s")
     lateral = "its own peak" if case.excited else f"{cross.LATERAL_ACCELERATION_SCALE:.2f} m/s^2"
     skip = case.start_skip
@@ -805,6 +810,69 @@ def _beam_frequency_cases() -> list[ValidationCase]:
         for name in bf.CASES]
 
 
+#: the pure-rolling curving case (Exudyn with creep): wheelsets free to steer on a balanced curve.
+#: Zhai's car with a primary longitudinal stiffness of 1e4 N/m per box (a thousandth of its own:
+#: the steering moment then moves a wheelset by ~0.2 % of the pure-rolling position) and a
+#: primary longitudinal damper of 1e6 N s/m that keeps the free wheelsets stable (no force in the
+#: steady curve); R = 2500 m balanced, 120 km/h; a 60 s pre-run at 0.1 s (the free wheelsets'
+#: bogie mode, ~32 m of wavelength, is lightly damped: 30 s left the rear ones 8-14 % off)
+CURVING_CASE = {"primary_stiffness_x": 1e4, "primary_damping_x": 1e6, "radius": 2500.0,
+                "speed_kmh": 120.0, "relaxation_time": 60.0, "relaxation_dt": 0.1}
+#: [-] the issue's 5 % on the curving position
+CURVING_TOLERANCE = 5e-2
+
+
+def curving_positions() -> tuple[np.ndarray, float]:
+    """The CURVING_CASE's wheelsets' lateral positions (4,) [m] at the end of Exudyn's pre-run
+    (relative to the rails, at the contact level) and the pure-rolling closed form
+    -r0 l_a cos(cant) / (gamma R_c) [m] (toward the outer rail)."""
+    import dataclasses
+
+    from vbi_exudyn import OutputRequest, Scenario, default_car3d, kmh, table1_bridge
+    from vbi_exudyn.solvers.exudyn_solver import ExudynModel, ExudynOptions
+    from vbi_exudyn.specs.creep import CreepContact
+
+    c = CURVING_CASE
+    car = default_car3d()
+    ps, pd = car.primary_stiffness, car.primary_damping
+    car = dataclasses.replace(car, primary_stiffness=(c["primary_stiffness_x"], ps[1], ps[2]),
+                              primary_damping=(c["primary_damping_x"], pd[1], pd[2]))
+    sc = Scenario(bridge=table1_bridge(radius=c["radius"], cant="balanced", elements_per_span=4),
+                  train=car, speed=kmh(c["speed_kmh"]), creep=CreepContact(),
+                  front_start=-car.length - 5.0, duration=0.01)
+    model = ExudynModel(sc, ExudynOptions(dt=1e-4, relaxation_time=c["relaxation_time"],
+                                          relaxation_dt=c["relaxation_dt"]), OutputRequest())
+    model.relax()
+    q = np.asarray(model.system.mbs.systemData.GetODE2Coordinates())
+    y = np.array([0.5 * (q[ax.slip_ltg][1] + q[ax.slip_ltg][3]) for ax in model.system.axles])
+    closed = -car.wheel_radius * car.half_gauge * math.cos(sc.cant_angle) / (
+        sc.creep.conicity * sc.track_radius)
+    return y, closed
+
+
+def _curving_case() -> Outcome:
+    y, closed = curving_positions()
+    err = np.abs(y / closed - 1.0)
+    return Outcome(float(err.max()), "y / closed form per wheelset: "
+                   + ", ".join(f"{v:.4f}" for v in y / closed)
+                   + f" (closed form {closed * 1e3:.3f} mm)")
+
+
+def _creep_cases() -> list[ValidationCase]:
+    c = CURVING_CASE
+    return [ValidationCase(
+        "exudyn_creep_curving_pure_rolling", "closed form",
+        "pure rolling on a curve: gamma y / r0 = -l_a / R, y = -r0 l_a / (gamma R) (Wickens, "
+        "Fundamentals of rail vehicle dynamics, 2003, Sec. 2.4)",
+        f"Exudyn with creep, Zhai's car with primary k_x = {c['primary_stiffness_x']:g} N/m and "
+        f"c_x = {c['primary_damping_x']:g} N s/m per box (wheelsets free to steer), R = "
+        f"{c['radius']:g} m balanced, {c['speed_kmh']:g} km/h: max over the wheelsets of "
+        "|y / closed form - 1| at the end of the pre-run", CURVING_TOLERANCE,
+        "the issue's 5 %; the residual steering moment of the soft primary moves a wheelset by "
+        "~0.2 %, the gravitational stiffness and spin by less (balanced cant, equal loads)",
+        _curving_case, quick=False)]
+
+
 # ---- emergent hunting on rigid track (validation/hunting.py, docs/lateral_stability.md)
 def _hunting(run) -> Callable[[], Outcome]:
     def case() -> Outcome:
@@ -871,6 +939,15 @@ def _hunting_cases() -> list[ValidationCase]:
             "car and the creep coefficients): measured 3.6e-3 (the condensation solver's "
             "suspension and contact kinematics are its own)",
             _hunting(lambda: hunting.bridge_solver_case("condensation")), quick=False),
+        ValidationCase(
+            "car_hunting_exudyn_vs_eigenvalues", "formulation",
+            "the Exudyn formulation with creep (Exudyn's rigid bodies, its own creep law, "
+            "solvers/exudyn_creep.py) against stability.whole_car's eigenvalues",
+            "as car_hunting_condensation_vs_eigenvalues: |onset speed of the front "
+            "wheelset's growth / critical speed from the eigenvalues - 1|", 5e-2,
+            "5 %, as for the time simulation's onset; the two share only the parameters: "
+            "measured 5.5e-3 (onset 93.876 m/s against 94.396 m/s; 16 s)",
+            _hunting(lambda: hunting.bridge_solver_case("exudyn")), quick=False),
     ]
 
 
@@ -1057,6 +1134,7 @@ REGISTRY: list[ValidationCase] = [
 
 
     *_beam_frequency_cases(),
+    *_creep_cases(),
     *_hunting_cases(),
     *_cross_cases(),
 ]
