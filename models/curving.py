@@ -152,7 +152,7 @@ def plot(runs, closed: float, sc: Scenario, out: Path) -> Path:
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", type=Path, default=Path("out_curving"),
-                   help="folder for the figure and the CSV table")
+                   help="folder for the figure")
     p.add_argument("--quick", action="store_true", help="coarse mesh and step (seconds)")
     args = p.parse_args(argv)
     study = replace(Study(), **QUICK) if args.quick else Study()
