@@ -474,33 +474,26 @@ KNOWN_DIFFERENCES = {
 
 
 #: the creep cases outside a tolerance, measured (fast windows, dt 1e-4; docs/
-#: exudyn_formulation.md "Creep").  A modelling difference whose cause is shown: the
-#: condensation solver's longitudinal creepage (its (K1)) leaves out the rail head's own
-#: longitudinal velocity (the deck's bending rotation rate times the rail's height above the
-#: shear centre), which Exudyn's creep keeps (the rail's material velocity at the contact); the
-#: longitudinal creep forces' couple on the deck then differs and with it the deck's radial
-#: response, judged on its floor (1 % of the vertical peak: ~0.1-0.3 um).  With Exudyn's
-#: longitudinal creepage taken from the wheel alone (an experiment) R10000 balanced, R10000
-#: uncanted and straight excited pass on every quantity (bridge.radial 1.54e-2 / 1.64e-2 /
-#: 1.32e-2 -> 1.39e-3 / 1.41e-3 / 3.6e-4)
-CREEP_RAIL_VELOCITY = ("the condensation solver's longitudinal creepage leaves out the rail "
-                       "head's longitudinal velocity (deck bending rotation rate x rail height), "
-                       "Exudyn keeps it: the longitudinal couple on the deck differs, bridge "
-                       "radial 0.75-2.2e-2 of its floor (~0.1-0.3 um), deck_acc.radial up to "
-                       "2.8e-2; without it in Exudyn (an experiment) every quantity passes")
+#: exudyn_formulation.md "Creep").  Both formulations take the longitudinal creepage relative to
+#: the rail head's material, which moves with the deck along the tangent (the condensation
+#: solver's (K1'), Exudyn's rail velocity at the contact).  Before the condensation solver had
+#: that term, five cases failed on the deck's radial response judged on its floor (1 % of the
+#: vertical peak, ~0.1-0.3 um): bridge.radial 1.3-2.2e-2; with it four of the seven pass and the
+#: three below are 0.6-1.1e-2 of the floor, the car-body lateral acceleration of the excited
+#: uncanted case apart.  What remains of the radial difference is not traced
+CREEP_RADIAL_OPEN = ("open: the deck's radial displacement judged on its floor (1 % of the "
+                     "vertical peak, ~0.1 um) differs by 6.0-6.8e-3 (tolerance 5e-3) on smooth "
+                     "R 10000 m; 1.3-1.6e-2 before both formulations took the longitudinal "
+                     "creepage relative to the moving rail head; the rest is not traced")
 KNOWN_DIFFERENCES = {
     **KNOWN_DIFFERENCES,
-    **dict.fromkeys(("straight-1car-300kmh-nocant-excited-creep",
-                     "R10000-1car-300kmh-balanced-creep",
-                     "R10000-1car-300kmh-balanced-excited-creep",
-                     "R10000-1car-300kmh-nocant-creep",
-                     "R2500-1car-300kmh-balanced-creep"), CREEP_RAIL_VELOCITY),
+    **dict.fromkeys(("R10000-1car-300kmh-balanced-creep",
+                     "R10000-1car-300kmh-nocant-creep"), CREEP_RADIAL_OPEN),
     "R10000-1car-300kmh-nocant-excited-creep": (
-        CREEP_RAIL_VELOCITY + "; and open: car-body lateral 0.146 of its own peak (0.068 "
-        "m/s^2), 0.134 without the rail's longitudinal velocity (not that cause): the "
-        "histories agree to 1e-3 m/s^2 until 0.15 s and part by 8e-3 in the window's last "
-        "50 ms; the car body rolls 0.05 rad uncanted (the linearised car's second-order roll, "
-        "as LARGE_ROLL, is a suspect, not shown)"),
+        "open: car-body lateral 0.142 of its own peak (0.068 m/s^2): the histories agree to "
+        "1e-3 m/s^2 until 0.15 s and part by 8e-3 in the window's last 50 ms; the car body "
+        "rolls 0.05 rad uncanted (the linearised car's second-order roll, as LARGE_ROLL, is a "
+        "suspect, not shown); bridge radial 1.09e-2 of its floor (tolerance 1e-2)"),
 }
 
 

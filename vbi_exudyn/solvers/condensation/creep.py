@@ -18,7 +18,14 @@ the rate of the rail's alignment under the wheel (v a'): y' + r' is the contact 
 lateral velocity relative to the rail's MATERIAL (at rest on rigid track; moving with the
 deck's lateral velocity on the bridge), so a wheelset that follows a misaligned rail heading
 along it (psi = -a') rolls without lateral creep.  The deck's own lateral slope under the
-wheel (v w_B' q_B, ~1e-5 rad) stays in y': it is neglected as a heading.  (K1) holds the
+wheel (v w_B' q_B, ~1e-5 rad) stays in y': it is neglected as a heading.  On the deck the
+rail heads also move along the track tangent with the deck (u + r_Y z - r_Z y at each rail
+head, :func:`tangent_rows`; the bending rotation's rate times the rail's height dominates), and
+the longitudinal slip is taken relative to the rail's material as in (K2):
+
+    xi_x -= u_r' / v                     (u_r' the rail head's velocity along +X^t)      (K1')
+
+(K1) holds the
 curve: on radius R the wheelset rolls without longitudinal creep where gamma y / r0 = -l_a / R, i.e.
 y = -r0 l_a / (gamma R), toward the OUTER rail (-Z^t).  Saturation (Shen, Hedrick & Elkins,
 Veh. Syst. Dyn. 12, 1983): with F = |(F_x, F_y)| and u = F / (mu N)
@@ -206,7 +213,7 @@ class CreepForces:
                                             np.min(yaw_inertias / yaw)))
 
     def forces(self, y, yd, psi, psid, normal, *, linear: bool = False,
-               longitudinal: bool = False):
+               longitudinal: bool = False, rail_rate: np.ndarray | None = None):
         """The law at one instant for every wheelset: ``y`` (K,) [m] the contact points'
         lateral displacement relative to the rail, ``yd`` (K,) [m/s] their lateral velocity
         relative to the rail's material (y' + r' of (K2)), ``psi``, ``psid`` (K,)
@@ -216,7 +223,9 @@ class CreepForces:
         Returns ``(lateral (K,) [N], yaw (K,) [N m], wheel (K, 2) [N])``: the resultant on
         each wheelset along +Z^t, the yaw moment about +Y^t, each wheel's lateral force; with
         ``longitudinal`` also each wheel's longitudinal creep force F_x (K, 2) [N] (along
-        +X^t, on the wheel)."""
+        +X^t, on the wheel).  ``rail_rate`` (K, 2) [m/s]: each rail head's velocity along the
+        track tangent (the deck's motion under the wheel; None: at rest), which (K1') takes
+        from the wheel's longitudinal slip."""
         spec, v = self.spec, self.speed
         K = len(self.T)
         # (K1)-(K4) as one product: [F_x; F_y; M] of both wheels (K, 6) = C (K, 6, 4) times
@@ -229,6 +238,8 @@ class CreepForces:
         state[:, 1] += psi
         f = np.matmul(self._law, state[:, :, None]).reshape(K, 3, 2)
         fx, fy, mz = f[:, 0], f[:, 1], f[:, 2]
+        if rail_rate is not None:  # (K1'): xi_x -= u_r' / v, so F_x = -f11 xi_x gains f11 u_r' / v
+            fx += self.f11 * rail_rate * (1.0 / v)
         load = np.maximum(normal, 0.0)
         if not linear and self._saturated:  # (K5)
             limit = spec.friction * np.where(load > SATURATION_MIN_LOAD, load, 0.0)
@@ -503,6 +514,8 @@ class _CreepSteps:
         self.X = None
         self.a0, self.a_end = np.zeros(self.n), np.zeros(self.n)
         self.N_end = np.zeros((self.nT, 2))
+        #: (n_B + 1,) the deck's velocities and a zero for the rows' padding index n_B
+        self.v_B_pad = np.zeros(self.n_B + 1)
 
     def run_block(self, X: np.ndarray, nt: int) -> None:
         self.X = X  # the block's states: a_n for the first pass
@@ -533,10 +546,15 @@ class _CreepSteps:
         np.multiply(a_guess, self.c_v, out=pred[n:])
         pred[n:] += Z[0]
         y, yd = self._released(j, pred)
+        ops = self.ops
+        # (K1'): the rail heads' velocities along the tangent, the deck's at the predictor
+        v_B = self.v_B_pad
+        v_B[:self.n_B] = pred[n:][self.ops.lay.bridge]
+        rail_rate = (ops.tangent_rows[j] * v_B[ops.tangent_idx[j]][:, None, :]).sum(axis=2)
         lateral, yaw, wheel, fx = c.forces(y, yd, pred[c.psi], pred[n + c.psi], normal,
-                                           longitudinal=True)
+                                           longitudinal=True, rail_rate=rail_rate)
         self.a[:nv] += self.Y_psi @ yaw
-        ops = self.ops  # the reactions -F_x on the rail heads: the deck's yaw couple
+        # the reactions -F_x on the rail heads: the deck's yaw couple
         f = -(ops.tangent_rows[j] * fx[:, :, None]).sum(axis=1)
         self._add_deck_force(np.bincount(ops.tangent_idx[j].ravel(), weights=f.ravel(),
                                          minlength=self.n_B + 1)[:self.n_B])
