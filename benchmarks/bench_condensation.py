@@ -12,7 +12,7 @@ Three cases (targets from the performance issue, printed next to each figure):
     (fewer if one step takes longer than ``DENSE_SLOW_STEP``), and condensation / dense at that
     size.  Target >= 30x.
 
-Cases (a) and (b) are each run smooth and excited (issue 10: German low irregularities,
+Cases (a) and (b) are each run smooth and excited (German low irregularities,
 ``Irregularities()``, and hunting of every wheelset, ``Hunting()``, the paper's Secs. 4-5), back to
 back in the same process, with the excited / smooth per-step cost printed (target <= 1.3).
 
@@ -76,7 +76,7 @@ DENSE_SHORT_STEPS, DENSE_LONG_STEPS = 10, 300
 DENSE_SLOW_STEP, DENSE_SLOW_STEPS = 0.5, 60
 #: --quick: durations [s] of (a), (b) and the long dense run [steps]
 QUICK_MAIN, QUICK_TRAIN, QUICK_DENSE_STEPS = 0.05, 0.03, 20
-#: [-] issue 10: per-step cost of an excited run at most this times the smooth run's
+#: [-] per-step cost of an excited run at most this times the smooth run's
 TARGET_EXCITED_RATIO = 1.3
 
 def _parse() -> argparse.Namespace:

@@ -2,14 +2,14 @@
 condensation.
 
 "exudyn fe" and "exudyn modal" run ExudynOptions' defaults (the Jacobian refreshed every
-``DEFAULT_JACOBIAN_INTERVAL`` steps and whenever modified Newton slows, issue 10); "exudyn modal
+``DEFAULT_JACOBIAN_INTERVAL`` steps and whenever modified Newton slows); "exudyn modal
 jac 1" refreshes it every step (the default before; tests/test_exudyn_solver.py bounds the
 difference).  benchmarks/bench_exudyn_jacobian.py sweeps the interval and measures the floor.
 "exudyn beam" is the bridge of Exudyn's own beam elements (``bridge="beam"``, its default 80
 elements per span, solvers/exudyn_beam.py); its set-up includes the beam's own eigen-analysis
 for the Rayleigh anchors (dense, through ``mbs.ComputeODE2Eigenvalues``).
 
-Two cases (targets from issue 3, printed next to each figure), each run by every formulation in
+Two cases (targets printed next to each figure), each run by every formulation in
 the same process, one after the other, with the ratio to the condensation solver:
 
 (a) main job: ``table1_bridge(radius=5000.0)`` (one 30 m span, 20 elements), one
@@ -20,7 +20,7 @@ the same process, one after the other, with the ratio to the condensation solver
     starting at s = 190 m (as bench_condensation.py), TRAIN_DURATION of it.
     Target >= 300 steps/s.
 
-Every formulation runs each case smooth and excited (issue 10: German low irregularities,
+Every formulation runs each case smooth and excited (German low irregularities,
 ``Irregularities()``, and hunting of every wheelset, ``Hunting()``), back to back, and prints the
 excited / smooth per-step cost (target <= 1.3); ``--smooth`` skips the excited rows.
 
@@ -58,7 +58,7 @@ from pathlib import Path
 
 from _common import excitations, main_job, pin_threads, ten_cars
 
-#: [steps/s] issue 3 targets: main job, ten cars on seven spans
+#: [steps/s] targets: main job, ten cars on seven spans
 TARGET_MAIN, TARGET_TRAIN = 2_000.0, 300.0
 #: [s] time step of every case (the paper's, the same for both formulations)
 DT = 1e-4
@@ -72,10 +72,10 @@ TRAIN_DURATION = 0.1
 QUICK_MAIN, QUICK_TRAIN = 0.05, 0.02
 #: formulations: condensation, Exudyn with the full-FE or modal bridge (ExudynOptions'
 #: defaults, its Jacobian kept for up to DEFAULT_JACOBIAN_INTERVAL steps), and the modal bridge
-#: with the Jacobian refreshed every step ("jac 1", the default before issue 10)
+#: with the Jacobian refreshed every step ("jac 1", the former default)
 FORMULATIONS = ("condensation", "exudyn fe", "exudyn modal", "exudyn modal jac 1",
                 "exudyn beam")
-#: [-] modes of the modal rows: the issue-10 rows were measured with 40 (the default count
+#: [-] modes of the modal rows: the Jacobian-interval rows were measured with 40 (the default count
 #: then); the default basis is now every mode below 300 Hz (38 on the main job, ~285 on seven
 #: spans), so the count is pinned to keep the rows comparable across sessions
 BENCH_MODES = 40
@@ -85,10 +85,10 @@ EXUDYN_OPTIONS = {"exudyn fe": {"bridge": "fe"},
                   "exudyn modal jac 1": {"bridge": "modal", "modes": BENCH_MODES,
                                          "jacobian_interval": 1},
                   "exudyn beam": {"bridge": "beam"}}
-#: [-] issue 10 targets: Exudyn modal (default options) at least this fraction of the
+#: [-] targets: Exudyn modal (default options) at least this fraction of the
 #: condensation rate, per case (main job, ten cars), smooth and excited
 TARGET_FRACTION = (1 / 8, 1 / 4)
-#: [-] issue 10: per-step cost of an excited run at most this times the smooth run's
+#: [-] per-step cost of an excited run at most this times the smooth run's
 TARGET_EXCITED_RATIO = 1.3
 #: case (b) runs without the full-FE Exudyn bridge unless ``--only`` asks for it: 7 x 20
 #: elements as 140 ObjectGenericODE2 make it the slowest path by far (minutes for 0.05 s)

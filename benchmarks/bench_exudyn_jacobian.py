@@ -14,7 +14,7 @@ For the main job (whole crossing) and ten cars on seven spans (0.1 s from s = 19
   exudyn's step costs by itself, at n = 1 and at the largest n.
 
 Every case runs smooth and, with ``--excited``, also with German low irregularities and
-hunting (issue 10); ``--contractivity`` repeats the n > 1 rows for other values of exudyn's
+hunting; ``--contractivity`` repeats the n > 1 rows for other values of exudyn's
 ``newton.modifiedNewtonContractivity`` (``exudyn_solver.MODIFIED_NEWTON_CONTRACTIVITY``).
 
 Per row: integration steps per second (Exudyn: ``RunStats.options
@@ -53,7 +53,7 @@ SHORT_DURATION = 0.01
 FORCE_FILTER_HZ = 50.0
 #: --quick: durations [s] of the two cases
 QUICK_MAIN, QUICK_TRAIN = 0.03, 0.01
-#: targets of issue 10: Exudyn modal at least this fraction of the condensation rate
+#: targets: Exudyn modal at least this fraction of the condensation rate
 TARGET_MAIN, TARGET_TRAIN = 1 / 8, 1 / 4
 
 

@@ -1,4 +1,4 @@
-"""The study engine's speed and its guarantees, measured (issue 11's must-shows).
+"""The study engine's speed and its guarantees, measured.
 
     python benchmarks/bench_study.py [--dt 1e-3] [--out DIR] [--skip-external] [--skip-kill]
 

@@ -1,6 +1,6 @@
 """Cost per step and peak memory of a long viaduct under a long train, with fitted growth exponents.
 
-Issue 15's benchmark: a continuous viaduct of 32 m spans (Table 1 section, ``table1_section()``,
+The viaduct benchmark: a continuous viaduct of 32 m spans (Table 1 section, ``table1_section()``,
 ``ELEMENTS_PER_SPAN`` elements per span, R = 7000 m, horizontal pier springs 1e8 N/m) under Zhai
 cars (``Train.uniform(default_car3d(), n)``) at 350 km/h, dt = 1e-4 s, every axle on the deck at
 every timed step (the train centred on the viaduct; the script checks it).  Two axes:
@@ -80,15 +80,15 @@ from pathlib import Path
 
 from _common import REPO, THREAD_VARS, pin_threads, revision
 
-#: [m] span of the viaduct (issue 15: 32 m continuous spans)
+#: [m] span of the viaduct (32 m continuous spans)
 SPAN = 32.0
 #: [-] elements per span (Bridge's default; 3,777 bridge DOFs at 32 spans, 7,553 at 64)
 ELEMENTS_PER_SPAN = 20
-#: [m] plan radius (issue 15)
+#: [m] plan radius
 RADIUS = 7000.0
 #: [N/m] horizontal pier springs (paper Sec. 5, as models/multispan.py)
 PIER_STIFFNESS = 1e8
-#: [km/h] train speed (issue 15)
+#: [km/h] train speed
 SPEED_KMH = 350.0
 #: [s] time step (the paper's)
 DT = 1e-4
@@ -120,7 +120,7 @@ WARM_UP_SPANS, WARM_UP_STEPS = 1, 2
 #: [-] Exudyn modal bridge: modes per span (120 on 7 spans, the cross-validation's converged
 #: multi-span basis, vbi_exudyn.validation.cross.MULTISPAN_MODES)
 MODES_PER_SPAN = 120 / 7
-#: the reference row (issue 15's target: the 32-span, 16-car per-step time at most 15x the main
+#: the reference row (the target: the 32-span, 16-car per-step time at most 15x the main
 #: job's, in the same run): ``table1_bridge(radius=MAIN_JOB_RADIUS)`` (one 30 m span, 20
 #: elements), one car at MAIN_JOB_SPEED_KMH, condensation, centred on the span; radius [m],
 #: speed [km/h], and the largest-viaduct row it is compared with (spans, cars)

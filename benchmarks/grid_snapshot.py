@@ -1,6 +1,6 @@
 """Snapshot every output of the cross-validation grid, and compare two snapshots.
 
-A refactor that must not change behaviour (issue 13) is checked by running this before and
+A refactor that must not change behaviour is checked by running this before and
 after it and comparing: every array of every case's `Result`, for each formulation, written
 at full resolution to one NPZ per (case, solver).
 
@@ -34,7 +34,7 @@ def write(out: Path, case_ids: list[str] | None, solvers: list[str]) -> None:
 
     try:
         from vbi_exudyn.validation import cross
-    except ImportError:  # before issue 13 moved validation under the package's namespace
+    except ImportError:  # before ``validation/`` moved under the package's namespace
         from validation import cross
 
     out.mkdir(parents=True, exist_ok=True)

@@ -102,7 +102,7 @@ START_TOLERANCE = 1e-3
 #: R = 2500 m, 8.6e-3 at R = 20000 m)
 SPIRAL_SHARE_OF_SUDDEN = 0.1
 #: [-] formulation against formulation: max |a_exudyn - a_condensation| over the pseudo-static
-#: v^2/R, the paper's normalisation (issue 3's 2 % for car-body accelerations, compare.py);
+#: v^2/R, the paper's normalisation (2 % for car-body accelerations, compare.py);
 #: judged on v^2/R, not on each history's own peak, because the spiral entry's peak is only
 #: ~2e-3 v^2/R (a few mm/s^2, where the formulations differ by ~1e-3 m/s^2)
 CROSS_TOLERANCE = DEFAULT_TOLERANCES["carbody.lateral"]

@@ -1,4 +1,4 @@
-"""Convergence of the modal bridge (issue 15 item 2): which modes keep every peak a user reads.
+"""Convergence of the modal bridge: which modes keep every peak a user reads.
 
 The condensation solver runs each case with the full FE bridge and with the modal bridge of
 every FE mode below a cut-off frequency (``SolverOptions(bridge="modal", modes=N)``, N = the
@@ -49,7 +49,7 @@ PEAKS = {
     "carbody lat": "carbody_lateral_acc_max_abs_m_s2",
 }
 SEED = 2  #: [-] irregularity and hunting seed
-#: [-] issue 15's bound on every peak (the figure's line)
+#: [-] the bound on every peak (the figure's line)
 PEAK_TARGET = 5e-3
 #: [-] smallest relative difference the figure shows (exact zeros on a log axis)
 FLOOR_SHOWN = 1e-10
@@ -157,7 +157,7 @@ def plot(rows: list[dict], out: Path) -> Path:
         fc = [r["cutoff_hz"] for r in mine]
         for k in keys:
             ax.semilogy(fc, [max(r[k], FLOOR_SHOWN) for r in mine], marker="o", label=k)
-        ax.axhline(PEAK_TARGET, color="k", ls="--", lw=1, label="0.5 % (issue 15)")
+        ax.axhline(PEAK_TARGET, color="k", ls="--", lw=1, label="0.5 %")
         ax.axvline(DEFAULT_MODAL_CUTOFF_HZ, color="gray", ls=":", lw=1, label="default cut-off")
         ax.set(title=f"{name}: modes " + ", ".join(str(r["modes"]) for r in mine),
                xlabel="cut-off frequency [Hz]", ylabel="|peak modal - peak FE| / |peak FE|")

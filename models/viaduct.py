@@ -1,4 +1,4 @@
-"""A long viaduct under a full train (issue 15), written as the paper's Sec. 5 figures are.
+"""A long viaduct under a full train, written as the paper's Sec. 5 figures are.
 
 32 x 32 m continuous spans (1,024 m) of the Table 1 section, 20 elements per span, curved in
 plan at R = 7000 m with the cant balanced for the running speed (uncanted, 350 km/h on R 7000 m
@@ -25,7 +25,7 @@ seven spans).
 
 ``--quick`` runs 4 spans and 2 cars at 1 ms (a smoke test of the script, seconds); the whole
 crossing takes the condensation solver's time per step at 3,846 bridge DOFs and 64 wheelsets
-(issue 15's benchmark, benchmarks/bench_viaduct.py).
+(the benchmark benchmarks/bench_viaduct.py).
 """
 
 from __future__ import annotations
@@ -57,7 +57,7 @@ from vbi_exudyn.post.safety import SAFETY_FILTER_HZ, filtered_contact_forces
 from vbi_exudyn.post.signal import filterable, lowpass
 from vbi_exudyn.specs.excitation import Hunting, Irregularities
 
-SPAN = 32.0  #: [m] a standard high-speed viaduct span (Beijing-Shanghai, issue 15)
+SPAN = 32.0  #: [m] a standard high-speed viaduct span (Beijing-Shanghai)
 SPANS = 32  #: [-] continuous spans
 RADIUS = 7000.0  #: [m] plan radius of the deck axis
 CANT = "balanced"  #: the cant angle [rad], or "balanced" for the scenario's speed
@@ -76,7 +76,7 @@ RECORD_EVERY = 5
 SEED = 2  #: [-] irregularity and hunting seed, as models/multispan.py
 #: the quick smoke run: spans, cars, dt [s], elements per span
 QUICK = {"spans": 4, "cars": 2, "dt": 1e-3, "elements": 6}
-#: [s] the cross-check window (issue 15: "a 0.2 s window") and the grid's time step for it
+#: [s] the cross-check window (0.2 s) and the grid's time step for it
 CROSS_WINDOW, CROSS_DT = 0.2, 1e-4
 #: [-] the window starts with the train's front this far along the viaduct: the whole train is on
 #: the deck (a 400 m train on 1,024 m) and the front stays clear of the far end
@@ -87,7 +87,7 @@ MODES_PER_SPAN = 120 / 7
 
 @dataclass(frozen=True, kw_only=True)
 class Viaduct:
-    """The case's sizes (the defaults are issue 15's viaduct)."""
+    """The case's sizes (the defaults are the benchmark's viaduct)."""
 
     spans: int = SPANS  #: [-]
     cars: int = CARS  #: [-]

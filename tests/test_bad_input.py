@@ -269,7 +269,7 @@ def test_dt_and_options_together_is_refused():
 
 
 # ---------------------------------------------------------------- mistakes a user makes
-# Issue 12: each of these once gave a bare TypeError, a MemoryError deep in a solver, an internal
+# Each of these once gave a bare TypeError, a MemoryError deep in a solver, an internal
 # constant name, or ran on without a word.  (id, builder, fragments the message must hold)
 _RING = dict(spans=(30.0,), section=table1_section(), radius=10.0, elements_per_span=20)
 USER_MISTAKES = [

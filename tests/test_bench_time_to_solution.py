@@ -14,7 +14,7 @@ SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_time_to_sol
 #: [s] generous limit of the --quick run (a few seconds on a quiet host)
 TIMEOUT = 300
 #: [-] largest peak error the --quick run's dt = 2e-4 may show against its 5e-5 reference:
-#: measured 0.003 % smooth, 0.006 % excited (2026-12-20); 0.1 % is the accuracy the benchmark
+#: measured 0.003 % smooth, 0.006 % excited; 0.1 % is the accuracy the benchmark
 #: is about, so a regression of the solver's convergence shows here
 FINE_DT_MAX_ERROR = 1e-3
 ROW = re.compile(r"^\s*(\d\.\de-\d\d)\s+(\d+)((?:\s+\d+\.\d+%){9})", re.MULTILINE)

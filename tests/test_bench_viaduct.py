@@ -1,4 +1,4 @@
-"""Smoke tests of benchmarks/bench_viaduct.py (issue 15): its --quick run prints every row and
+"""Smoke tests of benchmarks/bench_viaduct.py: its --quick run prints every row and
 the exponent lines, a refused row is printed as its result, and the fits and the geometry are
 right.  Only the output's shape is checked, never a timing (the machine is shared).
 """

@@ -1,4 +1,4 @@
-"""Issue 14 item 2: the elastic (Hertz) contact of the condensation solver.
+"""The elastic (Hertz) contact of the condensation solver.
 
 Against closed forms: the rigid limit (the difference to rigid contact shrinks as the Hertz
 deflection, C_H^(-2/3)) and the contact mode's frequency, sqrt(2 k_H / m_w) / (2 pi).
@@ -50,11 +50,11 @@ DT = 1e-4
 #: SPECTRUM_ABOVE [Hz] are the vehicle's and the bridge's
 SPECTRUM_FROM, SPECTRUM_ABOVE = 0.02, 60.0
 #: [-] contact-mode frequency against the closed form, which neglects the primary suspension
-#: and the deck's participation; measured 2026-12-20: 203.5 Hz against 201.1 Hz (one bin of
+#: and the deck's participation; measured: 203.5 Hz against 201.1 Hz (one bin of
 #: 3.6 Hz), 10 C_H 442.7 vs 433.2 Hz, 100 C_H 917.5 vs 933.2 Hz (the Exudyn formulation's too)
 FREQUENCY_TOLERANCE = 3e-2
 #: [-] observed order of the rigid limit per decade of C_H, near the Hertz deflection's 2/3;
-#: measured 2026-12-20 (C_H x 1 -> 10 -> 100): bridge vertical 3.2e-6 -> 6.6e-7 -> 3.9e-7
+#: measured (C_H x 1 -> 10 -> 100): bridge vertical 3.2e-6 -> 6.6e-7 -> 3.9e-7
 #: (0.68, then 0.23: a floor of the position-level limit against the paper's acceleration-level
 #: rigid scheme, both Newmark), car body vertical 1.3e-3 -> 2.2e-4 -> 4.7e-5 (0.77, 0.67)
 LIMIT_ORDER = (0.5, 0.9)
@@ -142,7 +142,7 @@ CROSS_CASES = [(_main_job, HertzContact()), (_main_job, HertzContact(linearised=
 def test_cross_validation_with_elastic_contact_raw(build, law):
     """Condensation against Exudyn with elastic contact, dt = 1e-4, the grid's tolerances
     (validation/cross.py: bridge 0.5 %, contact forces and car body 2 %) on raw contact forces.
-    Measured 2026-12-20 (Hertz): main job bridge <= 2.7e-3 (torsion), normal 8.8e-3,
+    Measured (Hertz): main job bridge <= 2.7e-3 (torsion), normal 8.8e-3,
     tangential 6.1e-4, car body vertical 1.1e-2, lateral 7.9e-3 of its scale; three cars
     straight all <= 3.6e-4."""
     from vbi_exudyn.solvers.exudyn_solver import ExudynOptions
@@ -163,9 +163,9 @@ def test_cross_validation_with_elastic_contact_raw(build, law):
 #: in 176.3-181.3 ms and every hop started before lands by 179 ms, so HOP_CUT cuts no interval
 #: and each compared re-contact peak's window (10 ms or until the next lift) ends in the run
 HOP_DURATION, HOP_CUT = 0.2, 0.18
-#: [-] steps within which each lift interval's start and end must agree (issue 14)
+#: [-] steps within which each lift interval's start and end must agree
 HOP_STEPS = 2
-#: [-] re-contact peaks (issue 14); measured 2026-12-20: <= 0.84 %, every start and end within
+#: [-] re-contact peaks; measured: <= 0.84 %, every start and end within
 #: two steps, without contact damping (later hops drift apart: the bouncing is sensitive)
 PEAK_TOLERANCE = 5e-2
 
@@ -204,7 +204,7 @@ def test_lift_intervals_and_recontact_peaks_agree_with_exudyn():
 #: [-] large path against compact path with elastic contact, relative to each quantity's peak:
 #: the same contact-space system each step, its root found to NEWTON_TOLERANCE (1e-12) of the
 #: static load by both (exact Newton / chord Newton), so only round-off may separate them (the
-#: rigid paths' IDENTITY_TOLERANCE, test_condensation_solver.py).  Measured 2026-12-25: <= 1.2e-12
+#: rigid paths' IDENTITY_TOLERANCE, test_condensation_solver.py).  Measured: <= 1.2e-12
 #: (vehicle accelerations), bridge <= 3e-14, contact forces <= 2.6e-13, on every case below
 PATH_TOLERANCE = 1e-8
 
@@ -344,7 +344,7 @@ def test_viaduct_cross_validation_with_elastic_contact(hunting):
     modes per span) on the viaduct window: the grid's ten-car quantities within its
     tolerances (validation/cross.py: bridge 1 % with the modal bridge, contact forces 3 %
     after its 50 Hz low-pass), compared from EXCITED_START_SKIP on, dt = 1e-4 s.  Measured
-    2026-12-25 (condensation FE vs Exudyn; irregularities / with hunting): bridge vertical
+    (condensation FE vs Exudyn; irregularities / with hunting): bridge vertical
     1.7e-3 / 2.3e-3, radial 6.3e-4 / 6.7e-4, torsion 8.6e-3 / 9.1e-3 (the modal truncation:
     condensation FE vs modal 7.3e-3 / 7.9e-3, rigid contact 9.1e-3), contact normal 1.5e-2 /
     1.4e-2, tangential 6.1e-3 / 5.1e-3.  Unfiltered the normal forces differ by 5.1e-2 / 6.3e-2

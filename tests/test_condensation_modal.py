@@ -1,4 +1,4 @@
-"""The condensation solver's modal bridge (issue 15 item 2): ``SolverOptions(bridge="modal")``.
+"""The condensation solver's modal bridge: ``SolverOptions(bridge="modal")``.
 
 The modal bridge replaces S_B^-1 by Phi S_m^-1 Phi^T (``condensation._ModalSolver``): with every
 mode kept it IS the FE bridge (an identity, to round-off), on both of the solver's paths and
@@ -177,7 +177,7 @@ def test_more_modes_than_dofs_is_refused():
 
 # ---------------------------------------------------------------- the default basis (cut-off)
 #: [-] the issue's bound on every peak of the default modal bridge against the full FE's
-#: (issue 15: "the same peaks within 0.5 %"); the convergence study measured 1.1e-3 at the
+#: (the same peaks within 0.5 %); the convergence study measured 1.1e-3 at the
 #: default cut-off on the excited main job (deck radial; 200 Hz gives 4.4e-3 in the torsion)
 DEFAULT_BASIS_PEAK_TOLERANCE = 5e-3
 

@@ -148,7 +148,7 @@ def test_drift_is_reported_and_projection_removes_it(section):
     proj = solve(sc, options=SolverOptions(dt=1e-3, stabilization="projection"))
     # the acceleration-level condition lets the position-level one drift where the rail's
     # curvature jumps (element joints: the rail is C1, assembly/rail.py) and through round-off
-    # of the integration; the projection holds it to round-off.  Measured (2026-12-20):
+    # of the integration; the projection holds it to round-off.  Measured:
     # 1.4e-3 of the deflection peak with the C1 rail (more than 1e-2 with the earlier C0 torsion)
     peak = np.max(np.abs(plain.bridge["vertical"]))
     assert plain.stats.max_constraint_residual > DRIFT_REPORTED * peak
@@ -262,7 +262,7 @@ def test_cached_column_pair_blocks_equal_the_dense_inverses():
 
 #: [-] the large loop's SuperLU solve of S_B against the banded Cholesky solve, relative to the
 #: largest entry: two backward-stable factorisations of a matrix of condition ~1e3 (measured
-#: 1.5e-15 at 32 spans, 2026-12-21)
+#: 1.5e-15 at 32 spans)
 NATURAL_LU_TOLERANCE = 1e-13
 
 

@@ -1,4 +1,4 @@
-"""Issue 14 step 3: the wheels' contact state over time and the indices read from it (lift
+"""The wheels' contact state over time and the indices read from it (lift
 intervals, time in the air, re-contact impact force).
 
 Against hand-made histories (intervals by construction) and, under rigid contact, the
@@ -26,8 +26,8 @@ from vbi_exudyn.specs.excitation import RailDefect
 
 #: [s] sample interval of the hand-made histories
 DT = 1e-3
-#: [-] rigid re-contact peaks, formulation against formulation: measured 1.3e-3 (2026-12-20,
-#: 436.2 vs 435.7 kN); the issue asks 5 % of the elastic ones
+#: [-] rigid re-contact peaks, formulation against formulation: measured 1.3e-3 (
+#: 436.2 vs 435.7 kN); 5 % is asked of the elastic ones
 RECONTACT_PEAK_TOLERANCE = 5e-3
 
 
@@ -73,7 +73,7 @@ def test_rigid_would_lift_agrees_between_the_formulations():
     """A 2 mm, 1 m (D2) dip on both rails of the straight bridge at 300 km/h: under rigid
     contact the rail must pull each front wheel down (normal force to -160 kN), so every wheel
     of the two front wheelsets 'would lift' twice (the dip's two edges).  Both formulations
-    report the same state: the same sample indices (measured: identical, 2026-12-20; the
+    report the same state: the same sample indices (measured: identical; the
     issue's elastic must-show allows two steps) and re-contact peaks within
     RECONTACT_PEAK_TOLERANCE."""
     from vbi_exudyn.solvers.exudyn_solver import ExudynOptions

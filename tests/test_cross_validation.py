@@ -1,10 +1,10 @@
 """Cross-validation grid: the Exudyn formulation (full-FE bridge) against the condensation solver.
 
-Formulation against formulation (issue 3): straight and curved (R = 2500, 10000 m) track, one
+Formulation against formulation: straight and curved (R = 2500, 10000 m) track, one
 and three vehicles, 100 and 300 km/h, no self-excitations, cant none and balanced.  The
 scenarios, their fast windows, the comparison rules (start skip, 50 Hz contact filter, scale
 floors) and the tolerances with their reasons live in validation/cross.py, shared with the
-validation registry (issue 5), which reports the same grid in ``vbi-exudyn validate``.
+validation registry, which reports the same grid in ``vbi-exudyn validate``.
 
 Default suite: the fast windows, except the registry's quick cases (vbi_exudyn.validation.cross.QUICK),
 which tests/test_validation_registry.py runs -- each scenario once.  Slow: the full length
@@ -43,11 +43,11 @@ def test_cross_validation_full_length(case):
 
 
 # ----------------------------------------------------------------------------- raw contact forces
-#: [-] issue 12: raw (unfiltered) contact forces of the two formulations within 5 % of the peak.
+#: [-] raw (unfiltered) contact forces of the two formulations within 5 % of the peak.
 #: Before the C1 rail (assembly/rail.py) Exudyn's position-level contact turned every kink of
 #: the rail into a one-step impulse: main job 3.65, three cars straight 7.97 of the peak
 RAW_FORCE_TOLERANCE = 5e-2
-#: [-] issue 12: peak derail and offload factors of both formulations within 3 % (both finite)
+#: [-] peak derail and offload factors of both formulations within 3 % (both finite)
 INDEX_TOLERANCE = 3e-2
 #: cases whose raw forces are checked: straight (element joints and the entry transition) and
 #: the curve the uncanted main job is nearest to among the grid's
@@ -81,7 +81,7 @@ def _raw_checks(run: cross.CrossRun) -> list[str]:
 
 @pytest.mark.parametrize("name", RAW_CASES)
 def test_raw_contact_forces_agree_without_impulses(name):
-    """Issue 12: with the C1 rail the unfiltered contact forces agree, the derail and offload
+    """With the C1 rail the unfiltered contact forces agree, the derail and offload
     factors are finite and agree, no wheel lifts in one formulation only (fast windows: element
     joints and the entry transition)."""
     problems = _raw_checks(cross.run(cross.case_named(name), fast=True))

@@ -1,7 +1,7 @@
 """Cross-validation with every self-excitation on: rail irregularities and wheelset hunting.
 
-Issue 4's agreement check: the Exudyn formulation (full-FE bridge) against the condensation
-solver on the Table 1 curved bridge, R = 2500 and 10000 m, one 27-DOF car at 300 km/h, German
+The agreement check with self-excitations: the Exudyn formulation (full-FE bridge) against
+the condensation solver on the Table 1 curved bridge, R = 2500 and 10000 m, one 27-DOF car at 300 km/h, German
 low-disturbance elevation and alignment profiles (Eq. 25-26, the scenario's one sample) and
 hunting of every wheelset (Eqs. 27-29), cant none and balanced.  Bridge displacements within 1 %
 of their peak, contact forces and car-body accelerations within 3 % (the car-body lateral

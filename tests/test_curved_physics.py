@@ -41,7 +41,7 @@ WHEELSET_SHARE_TOLERANCE = 2e-2
 #: [-] balanced cant: the dynamic tangential force over the centrifugal share, beyond the straight
 #: track's peak.  It is the wheelsets' lateral inertia following the rail's lateral motion
 #: (w + y_r r_x), which the rail's torsion interpolation and its end transitions set: measured
-#: (R = 2500 m, 2026-12-20) 544 N = 1.7 % of the share with the C1 rail of assembly/rail.py
+#: (R = 2500 m) 544 N = 1.7 % of the share with the C1 rail of assembly/rail.py
 #: (TRANSITION_LENGTH 1.5 m; 497 N at 2.5 m, 457 N without end transitions); the linear (C0)
 #: torsion stayed below 1 %.  1.5 % beyond the straight peak (150 N) still says "practically
 #: zero" against the uncanted 100 %

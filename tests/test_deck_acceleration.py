@@ -1,4 +1,4 @@
-"""Deck accelerations in Result (issue 11, item 4): the same fields in every formulation, each
+"""Deck accelerations in Result: the same fields in every formulation, each
 from its own accelerations, cross-validated like the displacements (validation/cross.py), and
 against the independent modal series of a beam under moving forces
 (validation/moving_load_acceleration.py; the registry's deck-acceleration cases)."""

@@ -1,4 +1,4 @@
-"""Entry conditions on curved bridges in the Exudyn formulation (paper Sec. 4.1, issue 4).
+"""Entry conditions on curved bridges in the Exudyn formulation (paper Sec. 4.1).
 
 The paper's two limit cases: a long entry spiral (the vehicle starts in its curve equilibrium,
 both formulations' default) and a sudden entry from straight, uncanted track (the straight-track

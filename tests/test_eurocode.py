@@ -1,5 +1,5 @@
 """post.eurocode against hand-computed values, the reference file's limits, the FE's modes and a
-closed-form resonance curve (issue 11, items 4 and 5)."""
+closed-form resonance curve."""
 
 from __future__ import annotations
 

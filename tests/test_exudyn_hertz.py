@@ -1,4 +1,4 @@
-"""Issue 14 item 3: the elastic (Hertz) contact of the Exudyn formulation on the main job.
+"""The elastic (Hertz) contact of the Exudyn formulation on the main job.
 
 Against closed forms: the contact mode's frequency in the contact-force spectrum against
 sqrt(2 k_H / m_w) / (2 pi) (assembly/hertz.py); the rigid limit: as C_H grows the elastic
@@ -33,10 +33,10 @@ SPECTRUM_FROM = 0.02
 SPECTRUM_ABOVE = 60.0
 #: [-] contact-mode frequency against the closed form: the closed form neglects the primary
 #: suspension (0.55e6 N/m per axle box against 2 x 1.1e9 N/m) and the deck's participation;
-#: measured 2026-12-20: 203.6 Hz against 201.1 Hz (1.2 %, one bin of 3.6 Hz)
+#: measured: 203.6 Hz against 201.1 Hz (1.2 %, one bin of 3.6 Hz)
 FREQUENCY_TOLERANCE = 3e-2
 #: [-] observed order of the rigid limit per decade of C_H: the Hertz deflection, which is
-#: what separates the two, scales as C_H^(-2/3); measured 2026-12-20 (bridge vertical, car
+#: what separates the two, scales as C_H^(-2/3); measured (bridge vertical, car
 #: body vertical; C_H x 1 -> 10 -> 100): 0.79 / 0.67 and 0.77 / 0.68
 LIMIT_ORDER = (0.5, 0.9)
 
@@ -86,7 +86,7 @@ def test_elastic_approaches_rigid_as_the_hertz_constant_grows(runs):
 
 #: [-] momentum balance of the vehicle, relative to its weight: Exudyn's generalized-alpha
 #: satisfies the equations of motion at every step to its Newton tolerance (1e-10 of the
-#: weight); measured 2026-12-20: 1.8e-10 in flight, 2.3e-9 in contact (condensation: Newmark's
+#: weight); measured: 1.8e-10 in flight, 2.3e-9 in contact (condensation: Newmark's
 #: linear step, to round-off)
 MOMENTUM_TOLERANCE = 1e-8
 

@@ -1,4 +1,4 @@
-"""The Exudyn model's structure (issue 13 item 2): built once into named, frozen records; the
+"""The Exudyn model's structure: built once into named, frozen records; the
 row writer, the recorder and the model own what their ``__init__`` makes, nothing more."""
 
 from __future__ import annotations

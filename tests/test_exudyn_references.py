@@ -32,9 +32,9 @@ from vbi_exudyn.validation.references import (
 pytest.importorskip("exudyn")
 from vbi_exudyn.solvers.exudyn_solver import ExudynOptions  # noqa: E402  (registers "exudyn")
 
-#: [-] moving force vs Fryba's series, relative to the peak (issue 1: 0.5 %)
+#: [-] moving force vs Fryba's series, relative to the peak (0.5 %)
 FRYBA_TOLERANCE = 5e-3
-#: [-] sprung mass and half car vs their modal references, relative to the peak (issue 1: 1 %)
+#: [-] sprung mass and half car vs their modal references, relative to the peak (1 %)
 MODAL_REFERENCE_TOLERANCE = 1e-2
 #: [-] modes of the continuous references: truncation error at midspan ~1/n^4 of the deflection
 REFERENCE_MODES = 30

@@ -1,6 +1,6 @@
 """The Exudyn formulation against the condensation solver (formulation vs formulation).
 
-Tolerances are issue 3's: bridge displacements within 0.5 % of the peak, contact forces and
+Tolerances: bridge displacements within 0.5 % of the peak, contact forces and
 car-body accelerations within 2 %.  Contact forces are compared after ONE stated low-pass
 filter applied to both histories (CONTACT_FILTER_HZ): rigid contact makes the multipliers jump
 at every element crossing, and two different integrators (Newmark + projection vs
@@ -31,14 +31,14 @@ from vbi_exudyn.compare import compare
 pytest.importorskip("exudyn")
 from vbi_exudyn.solvers import exudyn_solver  # noqa: E402,F401  (registers "exudyn")
 
-#: [-] issue 3: bridge displacements relative to their peak
+#: [-] bridge displacements relative to their peak
 BRIDGE_TOLERANCE = 5e-3
-#: [-] issue 3: contact forces and car-body accelerations relative to their peak
+#: [-] contact forces and car-body accelerations relative to their peak
 FORCE_TOLERANCE = 2e-2
 #: [Hz] low-pass filter applied to both contact-force histories: element-crossing spikes last a
 #: few steps (> 1 kHz content); the vehicle and bridge response of interest is below 30 Hz
 CONTACT_FILTER_HZ = 50.0
-#: [-] steady-state tangential force vs the centrifugal share (issue 3: 0.5 %)
+#: [-] steady-state tangential force vs the centrifugal share (0.5 %)
 CENTRIFUGAL_TOLERANCE = 5e-3
 #: [-] gravity off, uncanted curve: static contact forces of both formulations.  The centrifugal
 #: force alone shifts the car body 0.26 m outward; the condensation model linearises about the
@@ -132,10 +132,10 @@ def test_exudyn_options_name_the_bad_argument():
 
 #: [-] the default Jacobian (kept for up to DEFAULT_JACOBIAN_INTERVAL steps, refreshed at once
 #: when modified Newton contracts by less than MODIFIED_NEWTON_CONTRACTIVITY) against one
-#: refreshed every step, relative to each quantity's peak: issue 10 asks 1e-5 of what a user
+#: refreshed every step, relative to each quantity's peak: 1e-5 of what a user
 #: reads.  Both converge to the same Newton tolerances (relative 1e-10, absolute 1e-10 m g), so
 #: the states differ by what that tolerance leaves, amplified most in the index-3 multipliers
-#: (raw contact forces).  Measured (2026-12-20, the whole main-job crossing, modal bridge, the
+#: (raw contact forces).  Measured (the whole main-job crossing, modal bridge, the
 #: C1 rail of assembly/rail.py): raw contact forces 8.0e-7 smooth / 7.6e-7 excited, 50 Hz
 #: 9e-9 / 1.4e-8, bridge 3.7e-10, car body 2e-9 (with the earlier kinked rail the raw forces'
 #: one-step spikes took it to 1.0e-5 / 2.5e-5); the short windows below stay inside the bounds

@@ -1,4 +1,4 @@
-"""Issue 14 step 1: the Hertz contact law (spec, closed forms) and its refusal by the solver
+"""The Hertz contact law (spec, closed forms) and its refusal by the solver
 that does not implement it (dense).
 
 Against closed forms: Zhai's G fits at hand-computed values, (H1)-(H4) of specs/contact.py and

@@ -65,7 +65,7 @@ def test_a_claim_that_fails_stops_the_script_under_python_O_too():
 
 
 def test_viaduct_indices_and_cross_window(tmp_path):
-    """models/viaduct.py (issue 15 item 4), on its quick viaduct (4 spans, 2 cars): the per-car
+    """models/viaduct.py, on its quick viaduct (4 spans, 2 cars): the per-car
     indices are post.safety's worst values split by car (their maxima over the cars equal the
     whole-train checks), the deck-acceleration envelope's peak is the EN check's worst, and the
     condensation solver agrees with the Exudyn modal bridge on a window with the whole train on

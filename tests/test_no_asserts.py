@@ -1,4 +1,4 @@
-"""No bare ``assert`` outside tests/ (issue 13 item 6): ``python -O`` removes them, so a check that
+"""No bare ``assert`` outside tests/: ``python -O`` removes them, so a check that
 must hold in the package, the validation registry, the models/ scripts or the benchmarks is an
 ``if not ...: raise ...`` with a message that says what failed.  Tests keep ``assert`` (pytest
 rewrites it, and it survives -O)."""

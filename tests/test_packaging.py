@@ -1,4 +1,4 @@
-"""The repository's top-level ``validation/`` folder is the package ``vbi_exudyn.validation`` (issue 13).
+"""The repository's top-level ``validation/`` folder is the package ``vbi_exudyn.validation``.
 
 Installed (pyproject's package-dir) and from an uninstalled checkout (vbi_exudyn/_checkout.py)
 alike: nothing imports a top-level ``validation``, pyproject lists every package, and the
@@ -24,7 +24,8 @@ PYPROJECT = tomllib.loads((ROOT / "pyproject.toml").read_text())
 SOURCES = ("vbi_exudyn", "validation", "models", "benchmarks", "tests")
 #: files allowed to fall back to the old name, and why
 OLD_NAME_ALLOWED = {
-    # compares snapshots with checkouts from before issue 13 (the grid baseline at 7933eab)
+    # compares snapshots with checkouts from before ``validation/`` moved under the package
+    # (the grid baseline at 7933eab)
     "benchmarks/grid_snapshot.py",
 }
 

@@ -1,4 +1,4 @@
-"""Figures (post/plotting.py, issue 12 item 4): what a reader relies on is on the figure --
+"""Figures (post/plotting.py): what a reader relies on is on the figure --
 physical names and units on every axis, every series drawn, the filter named, one line per
 vehicle, tolerance bands and the verdict on comparison figures."""
 

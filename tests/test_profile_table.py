@@ -1,4 +1,4 @@
-"""The rail profiles on the time grid (``ProfileTable``, issue 10) against the direct sums of
+"""The rail profiles on the time grid (``ProfileTable``) against the direct sums of
 Eq. (25), and both formulations' use of it against their direct-evaluation paths.
 
 Regression against the direct sums: the table is the same function (same seed, same harmonics),
@@ -30,7 +30,7 @@ from vbi_exudyn.assembly.coupled import CoupledModel
 from vbi_exudyn.assembly.profile_table import TABLE_CHUNK_STEPS, ProfileTable
 from vbi_exudyn.specs.excitation import PROFILE_COMPONENTS
 
-#: [m, -, 1/m] issue 10: table values, slopes and curvatures within 1e-12 of the direct sums
+#: [m, -, 1/m] table values, slopes and curvatures within 1e-12 of the direct sums
 #: (measured: 3e-16 at most, the FFT round-off of the chirp-z transform)
 TABLE_TOLERANCE = 1e-12
 #: [-] runs with the table against runs with the direct sums, relative to each output's peak

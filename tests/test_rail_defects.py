@@ -1,4 +1,4 @@
-"""Issue 14 step 2: rail defects (a local cosine dip or bump) as an excitation of both
+"""Rail defects (a local cosine dip or bump) as an excitation of both
 formulations through the shared sampled profiles.
 
 Against closed forms: the shapes (D1), (D2) of ``RailDefect`` and their derivatives; the
@@ -137,7 +137,7 @@ def test_condensation_excitation_maps_the_rails():
 
 #: [m], [rad] prescribed-motion closed form: the constraint holds at every step (projection in
 #: the condensation solver, index 3 in Exudyn); measured 1.5e-14 m (condensation) and 7.7e-15 m
-#: (Exudyn) against a 1 mm defect (2026-12-20), far inside this bound
+#: (Exudyn) against a 1 mm defect, far inside this bound
 MOTION_TOLERANCE = 1e-10
 
 
@@ -180,7 +180,7 @@ def test_prescribed_wheel_motion_on_the_approach_track(solver):
 #: 5000 m, one car, 300 km/h, no cant; the grid's fast window, front axle 14.8-31.5 m) on both
 #: rails, and on the right rail of the straight bridge.  On the right rail of the main job's
 #: curve the raw car-body vertical acceleration differs by 3.1 % of its 0.055 m/s^2 peak
-#: (2026-12-20; straight: 0.04 %; both rails on the curve: 1.0 %): the car body stands rolled by
+#: (straight: 0.04 %; both rails on the curve: 1.0 %): the car body stands rolled by
 #: the 0.14 g unbalanced curve and the roll the defect excites couples into its vertical
 #: acceleration at second order, which the linearised and the absolute model carry differently
 #: (validation/cross.py's LARGE_ROLL, smaller) -- not a defect-excitation error, left out here
@@ -194,7 +194,7 @@ def test_cross_validation_with_a_defect_raw_histories(name):
     of it) with its tolerances for self-excited cases (EXCITED_TOLERANCES: bridge 1 %, forces
     and car body 3 %), contact forces RAW (the 50 Hz filter off).
 
-    Measured 2026-12-20 (dt = 1e-4), as ratios to the scales: main job, both rails: bridge
+    Measured (dt = 1e-4), as ratios to the scales: main job, both rails: bridge
     <= 0.28 %, normal 0.82 %, tangential 0.40 %, car body vertical 1.05 % -- inside the
     smooth-track tolerances too, except the lateral car-body acceleration, 2.3 % of the smooth
     grid's 0.1 m/s^2 scale: 2.2e-3 m/s^2, of which 1.5e-3 without the defect (cross.py's

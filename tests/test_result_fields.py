@@ -1,4 +1,4 @@
-"""Every formulation fills every :class:`Result` field with the same meaning (issue 13 item 4).
+"""Every formulation fills every :class:`Result` field with the same meaning.
 
 Each formulation (condensation, the dense reference, Exudyn with the full FE and with the
 modal bridge) runs each vehicle kind (moving force, sprung mass, half car, 27-DOF car) over a

@@ -57,7 +57,7 @@ def test_floors_judge_nearly_vanishing_quantities_on_their_scale(pair):
 
 
 def test_a_quantity_on_its_floor_prints_peak_floor_and_difference_in_units(pair):
-    """Issue 12: the car-body lateral acceleration of the main job (peak 3.1 mm/s^2, the
+    """The car-body lateral acceleration of the main job (peak 3.1 mm/s^2, the
     formulations 1.06 mm/s^2 apart) is judged on the 1 %-of-g floor, and the table says so."""
     from vbi_exudyn.compare import CARBODY_ACCELERATION_FLOOR, Comparison, QuantityDiff
 

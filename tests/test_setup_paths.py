@@ -1,4 +1,4 @@
-"""The fast set-up paths against the direct forms they replace (issue 10, time to solution).
+"""The fast set-up paths against the direct forms they replace.
 
 Each set-up shortcut -- the preload stiffness as a tabulated linear map solved by Newton, one
 kept eigen-analysis, the vectorised bridge rows, recorder rows and pseudo-static responses, the

@@ -1,4 +1,4 @@
-"""The solver contract (issue 13 item 1): what the base class owns, and the one Newmark step.
+"""The solver contract: what the base class owns, and the one Newmark step.
 
 * options a formulation does not read are refused, naming the option, the value and the
   solvers that read it; every option is read by some solver;

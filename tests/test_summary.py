@@ -1,5 +1,5 @@
 """post.summary.case_summary: one row of peaks with the same keys for every kind of train, each
-value equal to the check it is read against (issue 11, item 3's per-case row)."""
+value equal to the check it is read against."""
 
 from __future__ import annotations
 

@@ -2,7 +2,7 @@
 ``vbi-exudyn validate`` and its HTML report); a case registered as a known difference
 (``expected_failure``) must stay outside its tolerance (strict: a pass would mean a change).
 
-The formulation grid (issue 5, validation/cross.py): its quick cases run here in the default
+The formulation grid: its quick cases run here in the default
 suite; the fast windows of issues 3 and 4 (vbi_exudyn.validation.cross.SMOOTH_GRID and EXCITED_GRID) run
 in the default suite through tests/test_cross_validation*.py, so they are not repeated here;
 the rest of the grid runs here under -m slow."""
@@ -41,7 +41,7 @@ def test_registry_cases_are_documented():
 
 
 def test_tolerance_reasons_are_physical_not_issue_numbers():
-    """Issue 12: the report's tolerance column once read "issue 2", "issue 5 grid"; a user
+    """The report's tolerance column once read "issue 2", "issue 5 grid"; a user
     needs the physical reason."""
     import re
 
@@ -51,7 +51,7 @@ def test_tolerance_reasons_are_physical_not_issue_numbers():
 
 
 def test_formulation_grid_is_registered():
-    """Issue 5: every grid case has a registry case with per-quantity tolerances; the quick
+    """every grid case has a registry case with per-quantity tolerances; the quick
     subset covers straight, curved with excitations, the known difference and ten cars."""
     registered = {c.name: c for c in REGISTRY if c.kind == "formulation"}
     for case in cross.CONTACT_GRID:
@@ -105,7 +105,7 @@ def test_known_difference_is_reported_as_such(tmp_path):
     tol = {"contact.normal": 2e-2, "bridge.vertical": 5e-3}
 
     def result(error):
-        case = ValidationCase("demo", "formulation", "test", "per quantity", tol, "issue 3",
+        case = ValidationCase("demo", "formulation", "test", "per quantity", tol, "a demo source",
                               lambda: None, expected_failure="large roll")
         return CaseResult(case, Outcome(error, "detail", errors={"contact.normal": error,
                                                                   "bridge.vertical": 1e-3},
