@@ -45,6 +45,11 @@ STATIC_TOLERANCE = 5e-4
 #: alpha / (2 w) + beta w / 2: beta K is exact (Exudyn's element stiffness), alpha M lumped
 #: (measured 1.5e-3 relative on the first ten modes at 40 elements)
 DAMPING_TOLERANCE = 5e-3
+#: [-] the C1 rows' largest slope step at a node against the element rows' (finite differences
+#: at 1e-5 m: a curvature of order 1 / h^2 leaves ~1e-5 / h of the slope; measured 5e-6); on
+#: a curve plus L / R: the nodal twist's part across the track tangent tau(s) away from its
+#: node, (s - s_n) / R of it, stays linear per element (measured 3.8e-3 at L / R = 1e-2)
+C1_SLOPE_TOLERANCE = 1e-3
 #: [-] elements per span of the cheap checks
 COARSE = 40
 
@@ -66,33 +71,110 @@ def test_support_axes_follow_the_supports_spec():
         assert eb.support_axes(4, k, sprung) == axes
 
 
-@pytest.mark.parametrize("radius", [math.inf, 500.0])
-def test_contact_rows_reproduce_exudyns_element_kinematics(radius):
-    """d . delta of a rail point from the rows equals the displacement of that point in
-    Exudyn's own beam element (GetObjectOutputBody, current minus reference configuration) for
-    random small nodal coordinates."""
-    elements = 10
-    exu, ii, SC, mbs, items = _beam_system(table1_bridge(radius=radius), elements)
-    rows = eb.BeamRows(items.mesh)
-    q = KINEMATICS_AMPLITUDE * np.random.default_rng(1).standard_normal(rows.n_coord)
+def _exudyn_displacement(exu, mbs, items, s: float, rows) -> np.ndarray:
+    """(3,) displacement of RAIL_POINT at arc ``s`` in Exudyn's own element (its output
+    position, current minus reference configuration)."""
+    e, xi = rows.locate(np.array([s]))
+    local = [(xi[0] - 0.5) * items.mesh.chord[e[0]], *RAIL_POINT]
+    out = exu.OutputVariableType.Position
+    ref = mbs.GetObjectOutputBody(items.elements[e[0]], out, localPosition=local,
+                                  configuration=exu.ConfigurationType.Reference)
+    cur = mbs.GetObjectOutputBody(items.elements[e[0]], out, localPosition=local)
+    return np.asarray(cur) - np.asarray(ref)
+
+
+def _row_displacement(rows, s: float, q: np.ndarray) -> np.ndarray:
+    """(3,) the rows' displacement of RAIL_POINT at arc ``s`` along X, Y, Z."""
+    e_r, r = rows.element_rows(np.array([s]), np.array([[RAIL_POINT]]), np.eye(3)[None])
+    idx, rr = rows.to_reduced(int(e_r[0]), r[0])
+    return rr @ q[idx]
+
+
+def _set_coordinates(mbs, items, q: np.ndarray) -> None:
     for n, node in enumerate(items.nodes):
         mbs.SetNodeParameter(node, "initialCoordinates", list(q[6 * n:6 * n + 6]))
     mbs.Assemble()
+
+
+@pytest.mark.parametrize("radius", [math.inf, 500.0])
+def test_element_rows_reproduce_exudyns_element_kinematics(radius):
+    """d . delta of a rail point from the rows with the element's own (linear) torsion equals
+    the displacement of that point in Exudyn's own beam element for random small nodal
+    coordinates (everything but the twist is the same in the default C1 rows)."""
+    elements = 10
+    exu, ii, SC, mbs, items = _beam_system(table1_bridge(radius=radius), elements)
+    rows = eb.BeamRows(items.mesh, torsion="element")
+    q = KINEMATICS_AMPLITUDE * np.random.default_rng(1).standard_normal(rows.n_coord)
+    _set_coordinates(mbs, items, q)
     L_over_R = 0.0 if math.isinf(radius) else 30.0 / elements / radius
     tol = max(STRAIGHT_KINEMATICS_TOLERANCE, CURVED_KINEMATICS_FACTOR * L_over_R)
     for s in (3.7, 14.2, 29.9):
-        e, xi = rows.locate(np.array([s]))
-        local = [(xi[0] - 0.5) * items.mesh.chord[e[0]], *RAIL_POINT]
-        out = exu.OutputVariableType.Position
-        ref = mbs.GetObjectOutputBody(items.elements[e[0]], out, localPosition=local,
-                                      configuration=exu.ConfigurationType.Reference)
-        cur = mbs.GetObjectOutputBody(items.elements[e[0]], out, localPosition=local)
-        moved = np.asarray(cur) - np.asarray(ref)
-        e_r, r = rows.element_rows(np.array([s]), np.array([[RAIL_POINT]]), np.eye(3)[None])
-        idx, rr = rows.to_reduced(int(e_r[0]), r[0])
-        predicted = rr @ q[idx]
-        err = np.max(np.abs(predicted - moved)) / np.max(np.abs(moved))
+        moved = _exudyn_displacement(exu, mbs, items, s, rows)
+        err = np.max(np.abs(_row_displacement(rows, s, q) - moved)) / np.max(np.abs(moved))
         assert err < tol, f"s = {s}: rows vs Exudyn {err:.2e} > {tol:.1e}"
+
+
+#: [m] wavelength of the smooth nodal field of the C1 check (the span: a first-mode shape)
+SMOOTH_WAVELENGTH = 30.0
+#: [-] the C1 twist against the element's linear one on a smooth field: their difference is
+#: the linear interpolation's error xi (1 - xi) h^2 phi'' / 2 <= h^2 |phi''| / 8 (the Hermite
+#: with parabola slopes is O(h^3) off the field itself).  Measured (straight, three points):
+#: up to 0.59 / 0.86 / 0.41 of that bound at 10 / 20 / 40 elements, 2.1e-2 / 7.4e-3 / 1.1e-3
+#: of the point's displacement (the element's own rows: 1e-5)
+C1_DEVIATION_BOUND = 1.0
+
+
+@pytest.mark.parametrize("elements", [10, 20])
+def test_c1_rows_deviate_from_the_element_by_the_torsion_curvature(elements):
+    """On a smooth nodal field (twist, bending and translations of one wavelength) the C1 rows
+    equal Exudyn's element kinematics but for the twist read through the C1 interpolant: the
+    difference at a rail point is at most h^2 / 8 x |phi''| x its lever arm (O(h^2) of the
+    torsion curvature), and the element's own rows have none of it."""
+    exu, ii, SC, mbs, items = _beam_system(table1_bridge(radius=math.inf), elements)
+    rows, own = eb.BeamRows(items.mesh), eb.BeamRows(items.mesh, torsion="element")
+    k = 2.0 * math.pi / SMOOTH_WAVELENGTH
+    s_n = items.mesh.node_s
+    phase = np.random.default_rng(2).uniform(0.0, 2.0 * math.pi, 6)
+    q = KINEMATICS_AMPLITUDE * np.sin(k * s_n[:, None] + phase[None, :]).ravel()
+    _set_coordinates(mbs, items, q)
+    h = 30.0 / elements
+    lever = math.hypot(*RAIL_POINT)
+    bound = C1_DEVIATION_BOUND * h**2 / 8.0 * KINEMATICS_AMPLITUDE * k**2 * lever
+    for s in (3.7, 14.2, 20.9):
+        moved = _exudyn_displacement(exu, mbs, items, s, rows)
+        scale = np.max(np.abs(moved))
+        tol = STRAIGHT_KINEMATICS_TOLERANCE * scale
+        assert np.max(np.abs(_row_displacement(own, s, q) - moved)) < tol
+        dev = np.max(np.abs(_row_displacement(rows, s, q) - moved))
+        assert dev < bound + tol, f"s = {s}: C1 rows vs Exudyn {dev:.2e} > {bound + tol:.2e}"
+
+
+@pytest.mark.parametrize("radius", [math.inf, 500.0])
+def test_c1_rows_have_no_slope_step_at_the_nodes(radius):
+    """The rail's height and lateral position from the default rows are C1 at every node
+    (interior, pier and deck end) for random nodal twists; the element's own rows step in
+    slope there (the torsion is linear per element), so the check can fail.  (Random nodal
+    translations and bending rotations independent of each other are shear strains, whose
+    axis is C1 only for a compatible field: the twist alone is the row's own choice.)"""
+    mesh = eb.beam_mesh(table1_bridge(spans=(30.0, 30.0), radius=radius), 6)
+    twist = np.random.default_rng(3).standard_normal(mesh.n_nodes)
+    T = eb.rotation_tangents(eb.node_angles(mesh.node_angle))
+    tangent = mesh.frames(mesh.node_s)[:, :, 0]
+    q = np.zeros((mesh.n_nodes, 6))
+    q[:, 3:] = np.linalg.solve(T, (twist[:, None] * tangent)[:, :, None])[:, :, 0]  # theta = T psi
+    q = q.ravel()
+    h = 1e-5
+    worst = {}
+    for torsion in ("c1", "element"):
+        rows = eb.BeamRows(mesh, torsion=torsion)
+        jumps = []
+        for s0 in mesh.node_s:
+            v = np.array([_row_displacement(rows, s0 + j * h, q) for j in (-1, 0, 1)])
+            step = (v[2] - v[1]) - (v[1] - v[0])  # (3,) slope step x h
+            jumps.append(np.max(np.abs(step[1:])) / h)  # up and radial
+        worst[torsion] = max(jumps)
+    L_over_R = 0.0 if math.isinf(radius) else float(mesh.chord.max()) / radius
+    assert worst["c1"] < (C1_SLOPE_TOLERANCE + L_over_R) * worst["element"], worst
 
 
 def test_rail_transitions_are_c2_at_both_ends():
@@ -269,16 +351,23 @@ def test_curved_beam_bridge_holds_the_contacts():
     assert np.max(np.abs(r.contact_forces[-1, :, :2] - static)) < 0.5 * np.max(static)
 
 
-@pytest.mark.parametrize("n_elements", [1, 7, 8, 9, 80, 81, 560])
-def test_contact_windows_hold_every_element_whole(n_elements):
-    """Every element lies whole in the window that names it, every node in its window, the
-    windows cover the chain with CONTACT_WINDOW_ELEMENTS elements each (fewer if the chain is
-    shorter)."""
-    w = eb.contact_windows(n_elements)
+@pytest.mark.parametrize("row_nodes", [eb.C1_ROW_NODES, eb.ELEMENT_ROW_NODES])
+@pytest.mark.parametrize("n_elements", [1, 2, 3, 7, 8, 9, 80, 81, 560])
+def test_contact_windows_hold_every_row_whole(n_elements, row_nodes):
+    """Every element's rows (its ``row_nodes`` nodes from row_first_node: the C1 rows' four,
+    the element's own two) lie whole in the window that names the element, every node in its
+    window, the windows cover the chain with CONTACT_WINDOW_ELEMENTS elements each (fewer if
+    the chain is shorter)."""
+    w = eb.contact_windows(n_elements, row_nodes=row_nodes)
     e = np.arange(n_elements)
+    rows = eb.BeamRows(eb.beam_mesh(table1_bridge(), n_elements),
+                       torsion="c1" if row_nodes == eb.C1_ROW_NODES else "element")
+    lo = rows.first_node(e)
+    hi = lo + rows.row_nodes - 1
+    assert np.all(lo <= e) and np.all(e + 1 <= hi)  # the element's own nodes are in its row
     first = w.first_node[w.element_window]
     assert w.elements == min(eb.CONTACT_WINDOW_ELEMENTS, n_elements)
-    assert np.all(first <= e) and np.all(e + 1 <= first + w.elements)
+    assert np.all(first <= lo) and np.all(hi <= first + w.elements)
     nodes = np.arange(n_elements + 1)
     first = w.first_node[w.node_window]
     assert np.all(first <= nodes) and np.all(nodes <= first + w.elements)
@@ -310,7 +399,7 @@ def test_contact_windows_reproduce_one_window_over_the_whole_deck(monkeypatch):
                         relaxation_time=WINDOW_SWITCH_RELAXATION)
     windowed = solve(sc, "exudyn", options=opt)
     monkeypatch.setattr(exudyn_build, "contact_windows",
-                        lambda n: eb.contact_windows(n, width=n))
+                        lambda n, **kw: eb.contact_windows(n, width=n, **kw))
     whole = solve(sc, "exudyn", options=opt)
     peak = np.max(np.abs(whole.contact_forces))
     assert np.max(np.abs(windowed.contact_forces - whole.contact_forces)) < WINDOW_TOLERANCE * peak

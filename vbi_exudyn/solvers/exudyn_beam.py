@@ -91,6 +91,12 @@ NEWTON_RELATIVE_TOLERANCE = 1e-6
 #: window, 40 axles on 560 elements at 8 (27.5 ms per step; 4: 67, 16: 33); the ten-car
 #: beam model itself (0.005 s, CPU) 7.1 / 10.0 / 9.6 steps/s at 4 / 8 / 16
 CONTACT_WINDOW_ELEMENTS = 8
+#: [-] nodes a rail row spans with the C1 torsion (``BeamRows``, torsion="c1"): the element's
+#: two nodes and their neighbours, whose twists give the nodal slopes of its cubic Hermite
+#: torsion (one-sided at the chain's ends: still four nodes)
+C1_ROW_NODES = 4
+#: [-] the same with the element's own linear torsion (torsion="element"): its two nodes
+ELEMENT_ROW_NODES = 2
 #: [-] Exudyn's absolute Newton tolerance with the beam bridge in units of its round-off floor
 #: (:func:`newton_absolute_tolerance`).  The floor is the shear strain's round-off times the
 #: stiffened shear stiffness k G A: eps from the nodes' rotations, and eps |r_perp| / L from
@@ -214,15 +220,70 @@ def newton_absolute_tolerance(mesh: BeamMesh, section,
     return NEWTON_ROUNDOFF_UNITS * float(np.finfo(float).eps) * kGA * scale
 
 
-def contact_windows(n_elements: int, width: int = CONTACT_WINDOW_ELEMENTS) -> ContactWindows:
-    """Windows of ``width`` consecutive elements over a chain of ``n_elements``, the last
-    one moved back to end at the chain's end (it then overlaps its neighbour), so that every
-    element lies whole in the window ``element_window`` names."""
-    w = min(int(width), int(n_elements))
-    n_w = -(-int(n_elements) // w)
-    return ContactWindows(first_node=np.minimum(np.arange(n_w) * w, n_elements - w),
-                          element_window=np.minimum(np.arange(n_elements) // w, n_w - 1),
-                          elements=w)
+def row_first_node(e: np.ndarray, n_elements: int, row_nodes: int) -> np.ndarray:
+    """First node of the ``row_nodes`` consecutive nodes the rows of elements ``e`` span: the
+    node before the element (its torsion stencil, :func:`torsion_slopes`), moved to stay on a
+    chain of ``n_elements``; the element's own first node with ``ELEMENT_ROW_NODES``."""
+    span = min(int(row_nodes), int(n_elements) + 1)
+    back = 1 if span > ELEMENT_ROW_NODES else 0
+    return np.clip(np.asarray(e, dtype=int) - back, 0, int(n_elements) + 1 - span)
+
+
+def contact_windows(n_elements: int, width: int = CONTACT_WINDOW_ELEMENTS,
+                    row_nodes: int = C1_ROW_NODES) -> ContactWindows:
+    """Windows of ``width`` consecutive elements over a chain of ``n_elements`` such that the
+    rows of every element (``row_nodes`` nodes from :func:`row_first_node`) lie whole in the
+    window ``element_window`` names: consecutive windows overlap by ``row_nodes - 2``
+    elements (C1 rows: 2 elements, 3 shared nodes), the last one moved back to end at the
+    chain's end."""
+    n_el = int(n_elements)
+    w = min(int(width), n_el)
+    span = min(int(row_nodes), n_el + 1)
+    step = w + 2 - span  # [elements] between window starts: a row's nodes fit in one window
+    if step < 1:
+        raise ValueError(f"`width` = {width!r}: a window must hold a row's {span} nodes; "
+                         f"use width >= {span - 1}")
+    first = row_first_node(np.arange(n_el), n_el, span)
+    n_w = int(first.max()) // step + 1
+    return ContactWindows(first_node=np.minimum(np.arange(n_w) * step, n_el - w),
+                          element_window=np.minimum(first // step, n_w - 1), elements=w)
+
+
+def torsion_slopes(node_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Nodal slopes of the C1 torsion: (weights (n, 3) [1/m], stencil nodes (n, 3)), d phi /
+    ds at node n = weights[n] @ phi[stencil[n]]: the derivative at s_n of the parabola through
+    node n and its two neighbours (the first node: nodes 0, 1, 2; the last: its two
+    predecessors), exact for twists up to quadratic in s; one element: the chord slope."""
+    s = np.asarray(node_s, dtype=float)
+    n = s.size
+    if n == 2:
+        w = np.array([-1.0, 1.0, 0.0]) / (s[1] - s[0])
+        return np.array([w, w]), np.array([[0, 1, 1], [0, 1, 1]])
+    stencil = np.clip(np.arange(n), 1, n - 2)[:, None] + np.array([-1, 0, 1])
+    x = s[stencil]  # (n, 3) the parabola's nodes
+    x0 = s[:, None]
+    w = np.zeros((n, 3))
+    for j in range(3):  # Lagrange basis derivative: sum_k 1/(x_j - x_k) prod_m (x0 - x_m)/(x_j - x_m)
+        k, m = [i for i in range(3) if i != j]
+        w[:, j] = (((x0[:, 0] - x[:, m]) / (x[:, j] - x[:, m]) / (x[:, j] - x[:, k]))
+                   + ((x0[:, 0] - x[:, k]) / (x[:, j] - x[:, k]) / (x[:, j] - x[:, m])))
+    return w, stencil
+
+
+#: cubic Hermite functions on xi in [0, 1] and their first two derivatives, coefficients of
+#: xi^0..3: value at 0, slope at 0, value at 1, slope at 1
+_HERMITE = np.array([[1.0, 0.0, -3.0, 2.0], [0.0, 1.0, -2.0, 1.0], [0.0, 0.0, 3.0, -2.0],
+                     [0.0, 0.0, -1.0, 1.0]])
+
+
+def hermite(xi: np.ndarray, order: int = 0) -> np.ndarray:
+    """(n, 4) the cubic Hermite functions (``_HERMITE``) or their ``order``-th xi derivative
+    at ``xi`` (n,)."""
+    c = _HERMITE.copy()
+    for _ in range(order):
+        c = np.column_stack([c[:, 1:] * np.arange(1, c.shape[1]), np.zeros(4)])
+    x = np.asarray(xi, dtype=float)[:, None] ** np.arange(4)
+    return x @ c.T
 
 
 def support_axes(n_supports: int, k: int, sprung_piers: bool) -> tuple[int, ...]:
@@ -425,13 +486,14 @@ def beam_rayleigh(bridge, elements_per_span: int) -> tuple[tuple[float, float], 
 
 
 class BeamRows:
-    """Rows of the beam element's own interpolation over the beam bridge's coordinates.
+    """Rows of the beam element's interpolation over the beam bridge's coordinates.
 
     The bridge coordinates are the nodes' ODE2 coordinates in node order (6 per node:
     displacement (3), xyz Tait-Bryan angles (3)), as the host ``ObjectGenericODE2`` over
     all beam nodes orders them.  The interface is the one the row writer and the recorder read
-    from ``exudyn_parts.RailRows``: :meth:`element_rows` (local rows over an element's 12
-    coordinates), :meth:`to_reduced`, :meth:`row`, plus :meth:`response_matrix`.
+    from ``exudyn_parts.RailRows``: :meth:`element_rows` (local rows over the ``slots``
+    coordinates of the ``row_nodes`` nodes from ``row_first_node``), :meth:`to_reduced`,
+    :meth:`row`, plus :meth:`response_matrix`.
 
     Parameters
     ----------
@@ -439,18 +501,38 @@ class BeamRows:
         The beam bridge's nodes.
     transition_length
         [m] the rail's C2 transitions before and after the deck (assembly/rail.py).
+    torsion
+        How the rail reads the deck's twist about the track tangent: ``"c1"`` (default) the
+        cubic Hermite interpolant of the nodal twists with nodal slopes from
+        :func:`torsion_slopes` (rows over four nodes), so a wheel crossing a node meets no
+        slope step of the rail; ``"element"`` the element's own linear twist (rows over its
+        two nodes), whose slope steps at every node by the torque under the wheel over G J, a
+        rail-velocity jump that a rigid contact turns into a one-step impulse
+        (docs/exudyn_formulation.md, "The beam bridge").  The rest of the offset (bending
+        rotations, the axis and its bow) is the element's own in both.
     """
 
-    #: local entries of an element row: its two nodes' 6 coordinates
-    SLOTS = 12
-
-    def __init__(self, mesh: BeamMesh, transition_length: float = TRANSITION_LENGTH) -> None:
+    def __init__(self, mesh: BeamMesh, transition_length: float = TRANSITION_LENGTH,
+                 torsion: str = "c1") -> None:
+        if torsion not in ("c1", "element"):
+            raise ValueError(f"`torsion` = {torsion!r}: must be 'c1' or 'element'")
         self.mesh = mesh
         self.transition_length = transition_length  #: [m] the rail's transitions
+        self.torsion = torsion
         self.n_coord = 6 * mesh.n_nodes
         self.T = rotation_tangents(node_angles(mesh.node_angle))  #: (n, 3, 3) d theta = T d psi
         #: (n_el, 3) element chord directions
         self.tangent = np.diff(mesh.node_xyz, axis=0) / mesh.chord[:, None]
+        #: [-] nodes a row spans, and its local entries (6 per node)
+        self.row_nodes = min(C1_ROW_NODES if torsion == "c1" else ELEMENT_ROW_NODES,
+                             mesh.n_nodes)
+        self.slots = 6 * self.row_nodes
+        #: (n, 3) [1/m], (n, 3): the C1 twist's nodal slopes over their stencil nodes
+        self.slope_weights, self.slope_nodes = torsion_slopes(mesh.node_s)
+
+    def first_node(self, e: np.ndarray) -> np.ndarray:
+        """(n,) first node of the rows of elements ``e`` (:func:`row_first_node`)."""
+        return row_first_node(e, self.mesh.n_elements, self.row_nodes)
 
     def locate(self, s: np.ndarray, *, approaches: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Element (n,) and xi in [0, 1] (n,) of arcs ``s``; element -1 off the deck.  With
@@ -466,9 +548,9 @@ class BeamRows:
 
     def element_rows(self, s: np.ndarray, points: np.ndarray, dirs: np.ndarray, *,
                      approaches: bool = True) -> tuple[np.ndarray, np.ndarray]:
-        """(element (n,), rows (n, n_c, 12)): ``d . delta`` of section points ``points``
+        """(element (n,), rows (n, n_c, slots)): ``d . delta`` of section points ``points``
         (n, n_c, 2) = (y_r, z_r) along global directions ``dirs`` (n, n_c, 3) at arcs ``s``
-        (n,), over the element's two nodes' coordinates; zero rows off the deck.  On the
+        (n,), over the coordinates of the row's nodes (``slots``); zero rows off the deck.  On the
         transitions (``approaches``) the C2 quintic blend of the deck end's value, slope and
         curvature into the embankment at rest, the rail definition of ``assembly/rail.py``
         (TRANSITION_LENGTH) evaluated on this bridge's own interpolation."""
@@ -505,11 +587,12 @@ class BeamRows:
 
     def _rows(self, e: np.ndarray, xi: np.ndarray, p: np.ndarray, d: np.ndarray,
               order: int = 0) -> np.ndarray:
-        """(n, n_c, 12) rows ``d . delta`` of section offsets ``p`` (n, n_c, 3) (global) along
+        """(n, n_c, slots) rows ``d . delta`` of section offsets ``p`` (n, n_c, 3) (global) along
         ``d`` (n, n_c, 3) at local ``xi`` (n,) of elements ``e`` (n,), or their ``order``-th
-        derivative in xi (p and d held): the element's SE(3) interpolation linearised at rest
-        (module docstring), the axis bowed by the nodes' relative rotation,
-        ``b = xi (1 - xi) L / 2``."""
+        derivative in xi (p, d and the tangent held): the element's SE(3) interpolation
+        linearised at rest (module docstring), the axis bowed by the nodes' relative rotation,
+        ``b = xi (1 - xi) L / 2``; with torsion="c1" the part of ``theta x p`` about the track
+        tangent tau read through the C1 twist instead (:meth:`_twist_weights`)."""
         Ta, Tb = self.T[e], self.T[e + 1]
         t = self.tangent[e][:, None, :]  # (n, 1, 3) element chord direction
         L = self.mesh.chord[e]
@@ -520,13 +603,47 @@ class BeamRows:
         b, w0, w1 = b[:, None, None], w0[:, None, None], w1[:, None, None]
         # d . (theta x p) = theta . (p x d); d . (b (theta_a - theta_b) x t) = theta_a . b (t x d)
         pxd, txd = np.cross(p, d), np.cross(np.broadcast_to(t, d.shape), d)
-        ra = np.einsum("ncj,njk->nck", w0 * pxd + b * txd, Ta)
-        rb = np.einsum("ncj,njk->nck", w1 * pxd - b * txd, Tb)
-        return np.concatenate([w0 * d, ra, w1 * d, rb], axis=-1)
+        n, n_c = len(e), d.shape[1]
+        first = self.first_node(e)
+        rows = np.arange(n)
+        out = np.zeros((n, self.row_nodes, n_c, 6))  # per node of the row
+        if self.torsion == "c1":
+            ns = self.mesh.node_s
+            tau = self.mesh.frames(ns[e] + xi * (ns[e + 1] - ns[e]))[:, :, 0]  # (n, 3)
+            twist = np.einsum("ncj,nj->nc", pxd, tau)  # (n, n_c): the twist's lever
+            pxd = pxd - twist[:, :, None] * tau[:, None, :]  # the rest: the element's own
+            W = self._twist_weights(e, xi, first, order)  # (n, row_nodes)
+            Tn = self.T[first[:, None] + np.arange(self.row_nodes)]  # (n, row_nodes, 3, 3)
+            out[:, :, :, 3:] = np.einsum("nc,nk,nj,nkjl->nkcl", twist, W, tau, Tn)
+        a = e - first
+        out[rows, a, :, :3] += w0 * d
+        out[rows, a, :, 3:] += np.einsum("ncj,njk->nck", w0 * pxd + b * txd, Ta)
+        out[rows, a + 1, :, :3] += w1 * d
+        out[rows, a + 1, :, 3:] += np.einsum("ncj,njk->nck", w1 * pxd - b * txd, Tb)
+        return out.transpose(0, 2, 1, 3).reshape(n, n_c, self.slots)
+
+    def _twist_weights(self, e: np.ndarray, xi: np.ndarray, first: np.ndarray,
+                       order: int) -> np.ndarray:
+        """(n, row_nodes) the C1 twist at ``xi`` of elements ``e`` (or its ``order``-th xi
+        derivative) over the nodal twists of the row's nodes from ``first``: the cubic Hermite
+        of the values at nodes e, e+1 and their slopes from :func:`torsion_slopes`, scaled by
+        the element's arc length h (phi(xi) = H0 phi_e + H1 h phi'_e + H2 phi_e+1 + H3 h
+        phi'_e+1)."""
+        H = hermite(xi, order)  # (n, 4)
+        h = np.diff(self.mesh.node_s)[e]
+        rows = np.arange(len(e))
+        W = np.zeros((len(e), self.row_nodes))
+        W[rows, e - first] += H[:, 0]
+        W[rows, e + 1 - first] += H[:, 2]
+        for node, Hs in ((e, H[:, 1]), (e + 1, H[:, 3])):
+            for j in range(3):
+                W[rows, self.slope_nodes[node, j] - first] += Hs * h * self.slope_weights[node, j]
+        return W
 
     def to_reduced(self, e: int, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(idx (12,), rows): an element's local rows onto the bridge coordinates ``idx``."""
-        return np.arange(6 * e, 6 * e + self.SLOTS), rows
+        """(idx (slots,), rows): an element's local rows onto the bridge coordinates ``idx``."""
+        start = 6 * int(self.first_node(np.array([e]))[0])
+        return np.arange(start, start + self.slots), rows
 
     def row(self, s: float, y_r: float, z_r: float, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(idx, row): ``d . delta(s) = row @ q_B[idx]`` of a load point on the deck; empty off
@@ -541,7 +658,8 @@ class BeamRows:
     def response_matrix(self, s: np.ndarray) -> np.ndarray:
         """Dense rows (len(s) * 3, n_coord) of the deck response at arcs ``s`` point by point,
         within a point [vertical (up), radial (toward the centre), torsion (about the
-        tangent)] of the deck axis: ``responses = rows @ q_B``."""
+        tangent)] of the deck axis: ``responses = rows @ q_B``; the torsion is the element's
+        own (linear between its nodes) with either ``torsion`` of the rail."""
         s = np.asarray(s, dtype=float)
         e, xi = self.locate(s, approaches=False)
         if np.any(e < 0):
@@ -550,9 +668,10 @@ class BeamRows:
         F = self.mesh.frames(s)  # (n, 3, 3) [tangent, up, radial]
         axis = self._rows(e, xi, np.zeros((len(s), 2, 3)), F[:, :, 1:].transpose(0, 2, 1))
         out = np.zeros((len(s), 3, self.n_coord))
+        first = self.first_node(e)
         for j in range(len(s)):
-            c = 6 * e[j]
-            out[j, :2, c:c + 12] = axis[j]
+            c = 6 * first[j]
+            out[j, :2, c:c + self.slots] = axis[j]
             for node, w in ((e[j], 1.0 - xi[j]), (e[j] + 1, xi[j])):
                 c = 6 * node
                 out[j, 2, c + 3:c + 6] = w * F[j][:, 0] @ self.T[node]

@@ -384,7 +384,8 @@ class _Builder:
             # the contact windows: one matrix-free host (and marker) per window of nodes, so
             # that a contact's rows span the window under it, not all bridge coordinates
             # (exudyn_beam.CONTACT_WINDOW_ELEMENTS has the measured cost)
-            self.windows = contact_windows(beam.mesh.n_elements)
+            self.windows = contact_windows(beam.mesh.n_elements,
+                                           row_nodes=self.beam_rows.row_nodes)
             k = self.windows.elements + 1  # nodes per window
             self.window_hosts = [mbs.AddObject(ii.ObjectGenericODE2(
                 nodeNumbers=nodes[a:a + k], forceVector=[0.0] * (6 * k)))
