@@ -32,11 +32,12 @@ Choices, measured (docs/exudyn_formulation.md):
 * Contact windows: a connector's ``MarkerObjectODE2Coordinates`` costs O(n^2) per evaluation
   in the n coordinates of its host, so the contact rows act on windows of
   ``CONTACT_WINDOW_ELEMENTS`` elements (``contact_windows``; exudyn_build gives every axle one
-  connector per window, the one under the wheel active).
+  connector per window, the one under the wheel active), overlapping by two elements so that
+  every element's rows (four nodes, below) lie whole in one window.
 * Newton: relative tolerance ``NEWTON_RELATIVE_TOLERANCE`` and an absolute one at the
   residual's round-off floor (``newton_absolute_tolerance``).
 
-The wheel-rail coupling reads the element's own kinematics.  Exudyn's 2-node element
+The wheel-rail coupling reads the element's own kinematics but for the twist.  Exudyn's 2-node element
 interpolates position and rotation together on SE(3) (a screw between the nodes' frames), so a
 section point p of element e at local coordinate xi in [0, 1] moves, linearised at rest, by
 ``delta = (1 - xi) u_a + xi u_b + b (theta_a - theta_b) x t + theta(xi) x p``, with
@@ -44,10 +45,22 @@ section point p of element e at local coordinate xi in [0, 1] moves, linearised 
 tangent map at the node's reference rotation), ``t`` the chord and ``b = xi (1 - xi) L / 2``:
 the axis bows with the nodes' relative rotation, which makes the rail's slope continuous at
 the nodes up to O(h^2) (linear interpolation alone would leave a slope jump of O(h) at every
-node), while the torsion stays linear per element.  :class:`BeamRows` gives ``d . delta`` as
-rows over the beam's coordinates (checked against Exudyn's own ``GetObjectOutputBody``
-positions in tests/test_exudyn_beam.py; on a curved deck what the linearisation leaves is of
-the order of the element's turning angle L / R).
+node), while the torsion stays linear per element.  Linear torsion can kink only at nodes, so
+the kink T / (G J) a wheel's torque puts in the twist under it jumps from node to node, and a
+wheel crossing a node meets a rail-velocity step v e T / (G J) whatever the mesh, which rigid
+contact turns into a one-step impulse (measured 13 kN on the main job's left rail at any mesh,
+dt 1e-4).  :class:`BeamRows` therefore reads the twist about the track tangent through a C1
+cubic Hermite of the nodal twists (nodal slopes from the parabola through each node and its
+neighbours, ``torsion_slopes``), as the package's FE rail does (assembly/rail.py) but on this
+model's own nodes, with rows over four nodes.  The impulses are gone: what is left is the C1
+interpolant's curvature step at a node, a finite force step independent of dt (left rail 0.3
+kN at 80 elements per span, growing as 1 / h with the kink it resolves; 0.07 kN at 20, equal
+to the package FE's).  The rows leave the element's own kinematics by the linear
+interpolation's error of the twist, at most h^2 |theta_x''| / 8 times the lever arm
+(``torsion="element"`` keeps the element's own).
+It gives ``d . delta`` as rows over the beam's coordinates (checked against Exudyn's own
+``GetObjectOutputBody`` positions in tests/test_exudyn_beam.py; on a curved deck what the
+linearisation leaves is of the order of the element's turning angle L / R).
 """
 
 from __future__ import annotations
@@ -678,9 +691,11 @@ class BeamRows:
         return out.reshape(-1, self.n_coord)
 
 
-__all__ = ["CONTACT_WINDOW_ELEMENTS", "DEFAULT_BEAM_ELEMENTS_PER_SPAN",
+__all__ = ["C1_ROW_NODES", "CONTACT_WINDOW_ELEMENTS", "DEFAULT_BEAM_ELEMENTS_PER_SPAN",
+           "ELEMENT_ROW_NODES",
            "NEWTON_RELATIVE_TOLERANCE", "NEWTON_ROUNDOFF_UNITS", "ROTARY_INERTIA_FRACTION",
            "SHEAR_STIFFENING", "STATIC_RELATIVE_TOLERANCE", "BeamItems", "BeamMesh", "BeamRows",
            "ContactWindows", "add_beam_bridge", "beam_frequencies", "beam_mesh", "beam_rayleigh",
-           "beam_section", "contact_windows", "lumped_mass_damping", "newton_absolute_tolerance",
-           "node_frames", "rotation_tangents", "support_axes"]
+           "beam_section", "contact_windows", "hermite", "lumped_mass_damping",
+           "newton_absolute_tolerance", "node_frames", "rotation_tangents", "row_first_node",
+           "support_axes", "torsion_slopes"]
