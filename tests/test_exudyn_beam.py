@@ -374,14 +374,15 @@ def test_contact_windows_hold_every_row_whole(n_elements, row_nodes):
     assert w.first_node[0] == 0 and w.first_node[-1] + w.elements == n_elements
 
 
-#: [s] window of the contact-window check: the front axle crosses from the first window of 8
-#: elements (3 m at 80 elements per span) into the second (36 ms at 300 km/h)
+#: [s] window of the contact-window check: the front axle crosses from the first window into
+#: the second (windows of 8 elements every 6: the second holds element 7 on, 2.6 m at 80
+#: elements per span, 32 ms at 300 km/h)
 WINDOW_SWITCH_DURATION = 0.045
 #: [s], [s] its step and pre-run (both runs alike: what is compared is the layout)
 WINDOW_SWITCH_DT, WINDOW_SWITCH_RELAXATION = 2e-4, 1.0
 #: [-] contact forces, deck and car body with and without the windows, relative to their
 #: peaks: the same equations, solved to the Newton floor (NEWTON_ROUNDOFF_UNITS); measured
-#: here 2.2e-5 on the contact forces; on the whole main job (dt 1e-4) 1.2e-5 until a step
+#: here 4.9e-5 on the contact forces (2.2e-5 with the element's own rows and windows of 8); on the whole main job (dt 1e-4) 1.2e-5 until a step
 #: whose Newton failed the relative goal alone (before the absolute tolerance) was halved
 WINDOW_TOLERANCE = 1e-3
 

@@ -391,17 +391,19 @@ BEAM_ELEMENTS_PER_SPAN = 80
 #: (0.8 % of the peak) from 5 ms on
 BEAM_START_SKIP = 5e-3
 #: [s] the beam cases judge the 50 Hz-filtered contact forces without the first and last
-#: BEAM_FILTER_EDGE of the window: the beam's raw forces carry one-step impulses where a wheel
-#: crosses a node (its torsion is linear per element), and an impulse near the window's ends
-#: moves the zero-phase filter's padded ends by kN.  Measured (straight, one car, 300 km/h,
-#: normal force, FE at 20 / 40 / 80 elements): 0.90 / 2.39 / 0.51 kN at the first filtered
-#: sample; 0.15 / 0.36 / 0.09 kN without 10 ms at each end, 0.04 / 0.10 / 0.07 kN without 20 ms
+#: BEAM_FILTER_EDGE of the window: with the element's own (linear) torsion rows the beam's raw
+#: forces carried one-step impulses where a wheel crossed a node, and an impulse near the
+#: window's ends moved the zero-phase filter's padded ends by kN.  Measured then (straight, one
+#: car, 300 km/h, normal force, FE at 20 / 40 / 80 elements): 0.90 / 2.39 / 0.51 kN at the
+#: first filtered sample; 0.15 / 0.36 / 0.09 kN without 10 ms at each end, 0.04 / 0.10 / 0.07
+#: kN without 20 ms.  The C1 torsion rows (exudyn_beam.BeamRows) removed the impulses (raw
+#: normal difference 1.4-1.6 kN, 2.5-2.7e-2 of the peak); the edge is kept
 BEAM_FILTER_EDGE = 1e-2
 #: the beam-bridge cases compare the bridge displacements, the contact forces (filtered, and
-#: raw in the report) and the car body.  Not the deck accelerations: the wheels' crossings of
-#: the beam's nodes (torsion linear per element: the eccentric rail's slope steps there)
-#: give the deck one-step acceleration impulses; measured (straight, one car, 300 km/h,
-#: EN-filtered) vertical 5.4e-2, radial 0.52 of the peak
+#: raw in the report) and the car body.  Not the deck accelerations: they differ with the
+#: element's own torsion rows and with the C1 ones alike (straight, one car, 300 km/h,
+#: EN-filtered, on deck_acceleration_differences' scales: vertical 0.45 / 0.49, radial 1.34 / 0.95; the beam's
+#: vertical peak 0.45 m/s^2 against condensation's 0.61), not followed up
 BEAM_QUANTITIES = ("bridge.vertical", "bridge.radial", "bridge.torsion", "contact.normal",
                    "contact.tangential", "carbody.vertical", "carbody.lateral")
 #: the beam-bridge grid: a straight and two curved cases, one and three cars
