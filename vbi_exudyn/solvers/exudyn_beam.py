@@ -37,9 +37,10 @@ Choices, measured (docs/exudyn_formulation.md):
 * Newton: relative tolerance ``NEWTON_RELATIVE_TOLERANCE`` and an absolute one at the
   residual's round-off floor (``newton_absolute_tolerance``).
 
-The wheel-rail coupling reads the element's own kinematics but for the twist.  Exudyn's 2-node element
-interpolates position and rotation together on SE(3) (a screw between the nodes' frames), so a
-section point p of element e at local coordinate xi in [0, 1] moves, linearised at rest, by
+The wheel-rail coupling reads the element's own kinematics, but for the twist.  Exudyn's
+2-node element interpolates position and rotation together on SE(3) (a screw between the
+nodes' frames), so a section point p of element e at local coordinate xi in [0, 1] moves,
+linearised at rest, by
 ``delta = (1 - xi) u_a + xi u_b + b (theta_a - theta_b) x t + theta(xi) x p``, with
 ``theta(xi) = (1 - xi) theta_a + xi theta_b``, ``theta = G dpsi`` (``G`` the Tait-Bryan angles'
 tangent map at the node's reference rotation), ``t`` the chord and ``b = xi (1 - xi) L / 2``:
@@ -276,7 +277,7 @@ def torsion_slopes(node_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     x = s[stencil]  # (n, 3) the parabola's nodes
     x0 = s[:, None]
     w = np.zeros((n, 3))
-    for j in range(3):  # Lagrange basis derivative: sum_k 1/(x_j - x_k) prod_m (x0 - x_m)/(x_j - x_m)
+    for j in range(3):  # L_j' = ((x0 - x_k) + (x0 - x_m)) / ((x_j - x_k) (x_j - x_m))
         k, m = [i for i in range(3) if i != j]
         w[:, j] = (((x0[:, 0] - x[:, m]) / (x[:, j] - x[:, m]) / (x[:, j] - x[:, k]))
                    + ((x0[:, 0] - x[:, k]) / (x[:, j] - x[:, k]) / (x[:, j] - x[:, m])))
