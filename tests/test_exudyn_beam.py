@@ -382,8 +382,9 @@ WINDOW_SWITCH_DURATION = 0.045
 WINDOW_SWITCH_DT, WINDOW_SWITCH_RELAXATION = 2e-4, 1.0
 #: [-] contact forces, deck and car body with and without the windows, relative to their
 #: peaks: the same equations, solved to the Newton floor (NEWTON_ROUNDOFF_UNITS); measured
-#: here 4.9e-5 on the contact forces (2.2e-5 with the element's own rows and windows of 8); on the whole main job (dt 1e-4) 1.2e-5 until a step
-#: whose Newton failed the relative goal alone (before the absolute tolerance) was halved
+#: here 4.9e-5 on the contact forces (2.2e-5 with the element's own rows and windows of 8
+#: without overlap); on the whole main job (dt 1e-4, those rows) 1.2e-5 until a step whose
+#: Newton failed the relative goal alone (before the absolute tolerance) was halved
 WINDOW_TOLERANCE = 1e-3
 
 

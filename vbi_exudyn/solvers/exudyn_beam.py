@@ -103,7 +103,9 @@ NEWTON_RELATIVE_TOLERANCE = 1e-6
 #: inactive connector still costs its marker and ~2-3 us per evaluation, so the windows may
 #: not be too many either: 4 axles on 80 / 160 elements were fastest at 4-8 elements per
 #: window, 40 axles on 560 elements at 8 (27.5 ms per step; 4: 67, 16: 33); the ten-car
-#: beam model itself (0.005 s, CPU) 7.1 / 10.0 / 9.6 steps/s at 4 / 8 / 16
+#: beam model itself (0.005 s, CPU) 7.1 / 10.0 / 9.6 steps/s at 4 / 8 / 16 (windows without
+#: overlap, the element's own rows); with the C1 rows' overlap of two elements 10 was no
+#: faster than 8 (main job 238 against 239-247 steps/s, ten cars 17 against 17-23)
 CONTACT_WINDOW_ELEMENTS = 8
 #: [-] nodes a rail row spans with the C1 torsion (``BeamRows``, torsion="c1"): the element's
 #: two nodes and their neighbours, whose twists give the nodal slopes of its cubic Hermite
