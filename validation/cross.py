@@ -407,17 +407,19 @@ BEAM_ELEMENTS_PER_SPAN = 80
 #: (0.8 % of the peak) from 5 ms on
 BEAM_START_SKIP = 5e-3
 #: [s] the beam cases judge the 50 Hz-filtered contact forces without the first and last
-#: BEAM_FILTER_EDGE of the window: the beam's raw forces carry one-step impulses where a wheel
-#: crosses a node (its torsion is linear per element), and an impulse near the window's ends
-#: moves the zero-phase filter's padded ends by kN.  Measured (straight, one car, 300 km/h,
-#: normal force, FE at 20 / 40 / 80 elements): 0.90 / 2.39 / 0.51 kN at the first filtered
-#: sample; 0.15 / 0.36 / 0.09 kN without 10 ms at each end, 0.04 / 0.10 / 0.07 kN without 20 ms
+#: BEAM_FILTER_EDGE of the window: with the element's own (linear) torsion rows the beam's raw
+#: forces carried one-step impulses where a wheel crossed a node, and an impulse near the
+#: window's ends moved the zero-phase filter's padded ends by kN.  Measured then (straight, one
+#: car, 300 km/h, normal force, FE at 20 / 40 / 80 elements): 0.90 / 2.39 / 0.51 kN at the
+#: first filtered sample; 0.15 / 0.36 / 0.09 kN without 10 ms at each end, 0.04 / 0.10 / 0.07
+#: kN without 20 ms.  The C1 torsion rows (exudyn_beam.BeamRows) removed the impulses (raw
+#: normal difference 1.4-1.6 kN, 2.5-2.7e-2 of the peak); the edge is kept
 BEAM_FILTER_EDGE = 1e-2
 #: the beam-bridge cases compare the bridge displacements, the contact forces (filtered, and
-#: raw in the report) and the car body.  Not the deck accelerations: the wheels' crossings of
-#: the beam's nodes (torsion linear per element: the eccentric rail's slope steps there)
-#: give the deck one-step acceleration impulses; measured (straight, one car, 300 km/h,
-#: EN-filtered) vertical 5.4e-2, radial 0.52 of the peak
+#: raw in the report) and the car body.  Not the deck accelerations: they differ with the
+#: element's own torsion rows and with the C1 ones alike (straight, one car, 300 km/h,
+#: EN-filtered, on deck_acceleration_differences' scales: vertical 0.45 / 0.49, radial 1.34 / 0.95; the beam's
+#: vertical peak 0.45 m/s^2 against condensation's 0.61), not followed up
 BEAM_QUANTITIES = ("bridge.vertical", "bridge.radial", "bridge.torsion", "contact.normal",
                    "contact.tangential", "carbody.vertical", "carbody.lateral")
 #: the beam-bridge grid: a straight and two curved cases, one and three cars
@@ -443,33 +445,21 @@ CONTACT_GRID = GRID + HERTZ_GRID + LINEARISED_GRID + CREEP_GRID
 #: exudyn_formulation.md "The beam bridge").  Not modelling differences whose cause is shown,
 #: as LARGE_ROLL: open findings, kept visible as strict expected failures (a pass means a
 #: change).  The radial deck displacement on straight and nearly straight track (judged on
-#: the floor of 1 % of the vertical peak) differs by 5.5-6.2e-3 of it (0.07 um), not the beam's
+#: the floor of 1 % of the vertical peak) differs by 5.7-6.2e-3 of it (0.07 um), not the beam's
 #: mesh (80 / 160 elements: 5.93 / 5.94e-3) nor the FE's (20 / 40 / 80: 5.9 / 5.7 / 5.5e-3),
-#: smaller with Hertz normal contact (2.1e-3 on 0.1 s): most likely the lateral impulses of the
-#: rigid tangential row where a wheel crosses a beam node (raw tangential 6-9 kN).  Those
-#: impulses' cause is established (docs/exudyn_formulation.md, "Their cause"): the torsion
-#: kink T / (G J) under a wheel, which linear torsion elements carry at the node the wheel
-#: crosses, a rail-velocity jump v e T / (G J) whatever the mesh (a fixed impulse per
-#: crossing: spike x dt constant over dt 5e-5 .. 2e-4, 40 .. 160 elements); the package's FE
-#: reads its linear torsion through a C1 spline and has none.  Their link to the radial
-#: difference is inferred, not measured
-BEAM_RADIAL_OPEN = ("open: the radial deck displacement differs by 5.5-6.2e-3 of its floor "
-                    "(0.07 um); not a mesh error of either bridge; most likely the node-crossing "
-                    "impulses of the rigid tangential contact on the beam (raw 6-9 kN), which "
-                    "come from the torsion kink T / GJ under a wheel that the beam's linear "
-                    "torsion carries to the node it crosses")
+#: smaller with Hertz normal contact (2.1e-3 on 0.1 s).  Not the node-crossing impulses of the
+#: rigid contact either: the beam's C1 torsion rows (exudyn_beam.BeamRows) removed those (the
+#: filtered tangential force's difference fell from 1.38e-2 to 3.8e-3 on straight track, R =
+#: 2500 m's from 2.59e-2 to 9.4e-3, which then passed) and left the radial difference where it
+#: was: 5.73 -> 5.71e-3 (straight), 6.23 -> 6.17e-3 (R = 10000 m)
+BEAM_RADIAL_OPEN = ("open: the radial deck displacement differs by 5.7-6.2e-3 of its floor "
+                    "(0.07 um); not a mesh error of either bridge, nor the node-crossing "
+                    "impulses of the rigid contact (the beam's C1 torsion rows removed them and "
+                    "left it at 5.71e-3 / 6.17e-3)")
 KNOWN_DIFFERENCES = {
     **KNOWN_DIFFERENCES,
     "straight-1car-300kmh-nocant-beam": BEAM_RADIAL_OPEN,
     "R10000-3car-100kmh-nocant-beam": BEAM_RADIAL_OPEN,
-    # before the beam's absolute Newton tolerance (exudyn_beam.NEWTON_ROUNDOFF_UNITS) this
-    # case also failed on the car-body lateral acceleration (0.116-0.159 of its scale), the
-    # torsion (5.4-5.7e-3) and once the normal force (3.0e-2): steps halved at random where
-    # the relative goal sat on the round-off floor; now 7.2e-4, 4.05e-3, 9.9e-3
-    "R2500-1car-300kmh-balanced-beam": (
-        "open: the beam's node-crossing impulses (the torsion kink T / GJ under a wheel at the "
-        "node it crosses; raw tangential 8.6 kN, normal 17.8 kN) reach the 50 Hz-filtered "
-        "tangential force (2.6e-2 of its scale against 2e-2)"),
 }
 
 
