@@ -158,6 +158,10 @@ def test_the_moving_load_solver_refuses_vehicles_with_dofs():
                   speed=kmh(100), duration=0.01)
     with pytest.raises(ValueError, match="MovingForce only"):
         solve(sc, "moving_load", dt=1e-3)
+    # refused with the call's other problems, before the run estimate and the model
+    with pytest.raises(ValueError) as err:
+        solve(sc, "moving_load", options=SolverOptions(dt=1e-3, beta=0.3))
+    assert "`solve.scenario.train`" in str(err.value) and "options.beta" in str(err.value)
 
 
 def test_the_result_has_the_condensation_solvers_fields_and_shapes(pair):

@@ -532,13 +532,18 @@ class MovingLoadSolver(Solver):
     name = NAME
     reads = frozenset({"modes", "modal_cutoff_hz"})
 
-    def _integrate(self):
-        sc, opt, grid = self.scenario, self.options, self.grid
+    def _check_options(self, p) -> None:
+        """The base checks, and the train: moving forces only (refused before the run
+        estimate and with every other problem of the call, not inside the run)."""
+        super()._check_options(p)
+        sc = self.scenario
         if not moving_forces_only(sc):
             kinds = sorted({type(v).__name__ for v in sc.train.vehicles})
-            raise ValueError(f"`scenario.train`: vehicles {kinds}; the {NAME!r} solver runs "
-                             "trains of MovingForce only (no vehicle DOFs); use "
-                             "solver='condensation'")
+            p.add("scenario.train", f"vehicles {kinds}", f"the {NAME!r} solver runs trains of "
+                  "MovingForce only (no vehicle DOFs); use solver='condensation'")
+
+    def _integrate(self):
+        sc, opt, grid = self.scenario, self.options, self.grid
         wall, cpu = time.perf_counter(), time.process_time()
         points = tuple(float(s) for s in (self.output.points or default_points(sc.bridge)))
         cutoff = None if opt.modal_cutoff_hz == DEFAULT_MODAL_CUTOFF_HZ else opt.modal_cutoff_hz
