@@ -80,7 +80,7 @@ import numpy as np
 from vbi_exudyn.assembly.contact import rail_geometry
 from vbi_exudyn.assembly.coupled import MAX_CONTACTS, CoupledModel
 from vbi_exudyn.solvers.condensation.elastic import ElasticCompactOperators
-from vbi_exudyn.solvers.condensation.laws import HertzLaw, RigidLaw
+from vbi_exudyn.solvers.condensation.laws import HertzLaw, RigidLaw, backtracking_step
 from vbi_exudyn.solvers.condensation.operators import _CompactOperators, _LargeOperators
 from vbi_exudyn.solvers.condensation.step import _CompactLoop, _LargeLoop
 from vbi_exudyn.specs.contact import is_rigid
@@ -107,8 +107,6 @@ LOAD_ITERATIONS = 6
 LOAD_TOLERANCE = 1e-9
 #: [-] most Newton iterations of the static equilibrium with the creep law
 STATIC_MAX_ITERATIONS = 100
-#: [-] smallest step fraction of its backtracking line search (then the step is taken anyway)
-STATIC_MIN_STEP = 1.0 / 1024
 #: [-] largest static force residual, relative to the largest wheel load, at which its Newton
 #: stops: the finite-difference Jacobian (exact on each piece of the law's kinks) reaches it
 STATIC_TOLERANCE = 1e-9
@@ -388,14 +386,9 @@ class CreepLaw(RigidLaw):
             yaw_q = D[1, 0][:, None] * WT.T + D[1, 1][:, None] * E.T
             A[:n, :n] = cm.K_V - (WT @ lat_q + E @ yaw_q)
             step = np.linalg.solve(A, np.concatenate([-res, np.zeros(len(N))]))
-            norm, alpha = float(res @ res), 1.0
-            while True:
-                q_try, lam_try = q + alpha * step[:n], lam_n + alpha * step[n:]
-                res_try, D_try = residual(q_try, lam_try)
-                if float(res_try @ res_try) < (1.0 - 1e-4 * alpha) * norm or alpha < STATIC_MIN_STEP:
-                    break
-                alpha *= 0.5
-            q, lam_n, res, D = q_try, lam_try, res_try, D_try
+            x, (res, D) = backtracking_step(lambda x: residual(x[:n], x[n:]),
+                                            np.concatenate([q, lam_n]), step, res)
+            q, lam_n = x[:n], x[n:]
         if np.abs(res).max() > STATIC_TOLERANCE * scale:
             raise RuntimeError("creep: the vehicles' static equilibrium with the creep law did "
                                f"not converge in {STATIC_MAX_ITERATIONS} Newton iterations "
@@ -661,14 +654,7 @@ class HertzCreepLaw(CreepLaw, HertzLaw):
             yaw_q = D[1, 0][:, None] * WT.T + D[1, 1][:, None] * E.T
             J = cm.K_V + (WN * k) @ WN.T - (WT @ lat_q + E @ yaw_q)
             step = np.linalg.solve(J, -res)
-            norm, alpha = float(res @ res), 1.0
-            while True:
-                q_try = q + alpha * step
-                res_try, D_try, k_try = residual(q_try)
-                if float(res_try @ res_try) < (1.0 - 1e-4 * alpha) * norm or alpha < STATIC_MIN_STEP:
-                    break
-                alpha *= 0.5
-            q, res, D, k = q_try, res_try, D_try, k_try
+            q, (res, D, k) = backtracking_step(residual, q, step, res)
         raise RuntimeError("creep with Hertz contact: the vehicles' static equilibrium did not "
                            f"converge in {STATIC_MAX_ITERATIONS} Newton iterations (largest "
                            f"force residual {np.abs(res).max():.3e} N); use contact='rigid' or "

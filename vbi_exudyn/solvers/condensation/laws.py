@@ -56,6 +56,23 @@ SINGLE_CONTACT_SPRINGS = 2.0
 STATIC_MAX_ITERATIONS = 100
 #: [-] smallest step fraction of its backtracking line search (then the step is taken anyway)
 STATIC_MIN_STEP = 1.0 / 1024
+#: [-] sufficient decrease of |R|^2 per unit step fraction (Armijo's condition, the usual 1e-4)
+ARMIJO_DECREASE = 1e-4
+
+
+def backtracking_step(residual, x: np.ndarray, step: np.ndarray, res: np.ndarray):
+    """A Newton ``step`` from ``x`` halved until |R|^2 decreases sufficiently (Armijo) or the
+    fraction falls below ``STATIC_MIN_STEP`` (then taken anyway): returns ``(x_new, out)``
+    with ``out = residual(x_new)``, a tuple whose first item is the residual vector R (``res``
+    at ``x``).  Shared by the static equilibria of the elastic and the creep laws."""
+    norm, alpha = float(res @ res), 1.0
+    while True:
+        x_try = x + alpha * step
+        out = residual(x_try)
+        if float(out[0] @ out[0]) < (1.0 - ARMIJO_DECREASE * alpha) * norm \
+                or alpha < STATIC_MIN_STEP:
+            return x_try, out
+        alpha *= 0.5
 
 
 class ContactLaw:
@@ -209,14 +226,9 @@ class HertzLaw(ContactLaw):
             step = np.linalg.solve(A, -res)
             # backtracking on |R| (a wheel near zero load makes the plain Newton cycle between
             # touching and lifted: measured on R = 2500 m uncanted at 300 km/h)
-            norm, alpha = float(res @ res), 1.0
-            while True:
-                q_try, lamT_try = q + alpha * step[:n], lamT + alpha * step[n:]
-                res_try, k_try = residual(q_try, lamT_try)
-                if float(res_try @ res_try) < (1.0 - 1e-4 * alpha) * norm or alpha < STATIC_MIN_STEP:
-                    break
-                alpha *= 0.5
-            q, lamT, res, k = q_try, lamT_try, res_try, k_try
+            x, (res, k) = backtracking_step(lambda x: residual(x[:n], x[n:]),
+                                            np.concatenate([q, lamT]), step, res)
+            q, lamT = x[:n], x[n:]
             if np.abs(res).max() <= NEWTON_TOLERANCE * scale:
                 break
         else:
